@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.22)
+project(hexmap VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "All-hexahedral bone meshes by registered building blocks")
+
+option(HEXMAP_WERROR "Treat compiler warnings as errors" OFF)
+option(HEXMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HEXMAP_BUILD_TESTS "Build the tests" ON)
+option(HEXMAP_BUILD_BENCH "Build the benchmarks" ON)
+option(HEXMAP_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nanoflann REQUIRED)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(VTK 9 REQUIRED COMPONENTS
+  CommonCore CommonDataModel CommonExecutionModel IOXML IOLegacy
+  RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType
+  InteractionStyle IOImage FiltersGeometry FiltersCore FiltersSources FiltersVerdict)
+
+include(cmake/HexmapWarnings.cmake)
+
+# ---------------------------------------------------------------- library
+add_library(hexmap
+  src/hexmap/core/surface.cpp
+  src/hexmap/io/atomic_file.cpp
+  src/hexmap/io/io.cpp
+  src/hexmap/io/stl.cpp
+  src/hexmap/io/obj.cpp
+  src/hexmap/io/ply.cpp
+  src/hexmap/io/vtk_legacy.cpp
+  src/hexmap/io/vtk_xml.cpp
+  # HEXMAP_IO_SOURCES
+  src/hexmap/algorithms/quality.cpp
+  src/hexmap/algorithms/spatial.cpp
+  src/hexmap/algorithms/surface_check.cpp
+  src/hexmap/algorithms/block_topology.cpp
+  src/hexmap/algorithms/registration.cpp
+  src/hexmap/algorithms/thin_plate_spline.cpp
+  src/hexmap/algorithms/enclose.cpp
+  src/hexmap/algorithms/displacement.cpp
+  src/hexmap/algorithms/hex_optimization.cpp
+  src/hexmap/algorithms/mapping.cpp
+  src/hexmap/algorithms/seeding.cpp
+  src/hexmap/algorithms/block_templates.cpp
+  # HEXMAP_ALGORITHM_SOURCES
+)
+add_library(hexmap::hexmap ALIAS hexmap)
+target_compile_features(hexmap PUBLIC cxx_std_20)
+target_include_directories(hexmap PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+target_link_libraries(hexmap
+  PUBLIC Eigen3::Eigen
+  PRIVATE nanoflann::nanoflann TBB::tbb
+          VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy)
+hexmap_set_warnings(hexmap)
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hexmap/version.h @ONLY)
+
+# ---------------------------------------------------------------- command-line tool
+add_executable(hexmap_cli apps/hexmap/main.cpp)
+set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
+target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap CLI11::CLI11 nlohmann_json::nlohmann_json)
+hexmap_set_warnings(hexmap_cli)
+
+if(HEXMAP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HEXMAP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(HEXMAP_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

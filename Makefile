@@ -1,0 +1,42 @@
+# hexmap: the two commands a fresh Debian 12 machine needs are `make demo` and `make test`.
+BUILD ?= build
+JOBS ?= 2
+DEBS := cmake g++ make libeigen3-dev libnanoflann-dev libvtk9-dev libcli11-dev nlohmann-json3-dev \
+        libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth calculix-ccx python3-meshio \
+        python3-vtk9 python3-numpy
+EXAMPLE := examples/phalanx
+DEMO_OUT ?= demo-output
+
+.PHONY: deps build demo test test-slow bench clean
+
+deps:
+	@missing=$$(for p in $(DEBS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "Installing Debian packages:" $$missing; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+build: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@mkdir -p $(DEMO_OUT)
+	$(BUILD)/hexmap map --blocks $(EXAMPLE)/1P_4Box_Gaus05Hypercube.vtk \
+	  --template-surface $(EXAMPLE)/iafemesh_1P-SC05030303R_hexmesh_boundary.stl \
+	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl \
+	  -o $(DEMO_OUT)/mapped_blocks.vtk --report $(DEMO_OUT)/map_report.json --force
+	@echo "Outputs: $(DEMO_OUT)/mapped_blocks.vtk (mapped building blocks), $(DEMO_OUT)/map_report.json"
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE slow
+
+test-slow: build
+	cd $(BUILD) && ctest --output-on-failure -L slow
+
+bench: build
+	$(BUILD)/bench/hexmap_bench
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,7 @@
+add_executable(hexmap_bench
+  bench_main.cpp)
+target_link_libraries(hexmap_bench PRIVATE hexmap::hexmap)
+target_compile_definitions(hexmap_bench PRIVATE
+  HEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  HEXMAP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+hexmap_set_warnings(hexmap_bench)

@@ -1,0 +1,71 @@
+#include "hexmap/algorithms/block_templates.h"
+
+#include <algorithm>
+
+#include "hexmap/algorithms/registration.h"
+#include "hexmap/algorithms/seeding.h"
+#include "hexmap/core/errors.h"
+
+namespace hexmap {
+
+BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOptions& options)
+{
+    if (surface.points.size() < 4)
+        throw InvalidInput("an O-grid template needs a surface");
+    if (options.slabs < 1 || !(options.inner_fraction > 0 && options.inner_fraction < 1))
+        throw InvalidInput("O-grid: slabs must be >= 1 and inner_fraction in (0, 1)");
+    const PrincipalFrame f = principal_frame(surface.points);
+    // Local coordinates (u along the long axis, v, w across), right-handed.
+    std::vector<Vec3> local;
+    local.reserve(surface.points.size());
+    for (const Vec3& p : surface.points)
+        local.push_back(f.axes.transpose() * (p - f.centroid));
+    double umin = std::numeric_limits<double>::infinity(), umax = -umin;
+    for (const Vec3& q : local) {
+        umin = std::min(umin, q.x());
+        umax = std::max(umax, q.x());
+    }
+    const int k = options.slabs;
+    const double h = (umax - umin) / k;
+    BlockStructure b;
+    for (int s = 0; s <= k; ++s) {
+        const double u = umin + s * h;
+        // Section box from the points within half a slab of this station.
+        double vlo = std::numeric_limits<double>::infinity(), vhi = -vlo, wlo = vlo, whi = -vlo;
+        for (const Vec3& q : local)
+            if (std::abs(q.x() - u) <= 0.5 * h) {
+                vlo = std::min(vlo, q.y());
+                vhi = std::max(vhi, q.y());
+                wlo = std::min(wlo, q.z());
+                whi = std::max(whi, q.z());
+            }
+        if (!(vhi > vlo && whi > wlo))
+            throw InvalidInput("O-grid: a section of the surface holds too few points; use fewer slabs");
+        const double vc = 0.5 * (vlo + vhi), wc = 0.5 * (wlo + whi);
+        const double hv = 0.5 * (vhi - vlo), hw = 0.5 * (whi - wlo);
+        const double sv[4] = {-1, 1, 1, -1}, sw[4] = {-1, -1, 1, 1};
+        for (int ring = 0; ring < 2; ++ring) { // inner, then outer
+            const double scale = ring == 0 ? options.inner_fraction : 1.0;
+            for (int c = 0; c < 4; ++c) {
+                const Vec3 q(u, vc + scale * sv[c] * hv, wc + scale * sw[c] * hw);
+                b.points.push_back(f.centroid + f.axes * q);
+            }
+        }
+    }
+    auto inner = [](int s, int c) { return 8 * s + (c % 4); };
+    auto outer = [](int s, int c) { return 8 * s + 4 + (c % 4); };
+    for (int s = 0; s < k; ++s) {
+        // Bottom quads counter-clockwise in (v, w), so r x s . t > 0 with t along u.
+        std::vector<std::array<int, 4>> quads;
+        quads.push_back({inner(s, 0), inner(s, 1), inner(s, 2), inner(s, 3)});
+        for (int c = 0; c < 4; ++c)
+            quads.push_back({inner(s, c), outer(s, c), outer(s, c + 1), inner(s, c + 1)});
+        for (const auto& q : quads)
+            b.blocks.push_back({q[0], q[1], q[2], q[3], q[0] + 8, q[1] + 8, q[2] + 8, q[3] + 8});
+    }
+    const double size = options.element_size > 0 ? options.element_size : bounding_box(surface).diagonal() / 60.0;
+    b.seeds = seeds_from_element_size(b, size);
+    return b;
+}
+
+} // namespace hexmap

@@ -1,0 +1,24 @@
+#pragma once
+/// \file block_templates.h
+/// \brief Building-block structures made automatically for a bone that has no template.
+
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap {
+
+/// Options of make_ogrid_blocks.
+struct OgridOptions {
+    int slabs = 8;             ///< slabs along the principal (long) axis, >= 1
+    double inner_fraction = 0.45; ///< size of the centre block relative to the section's box (0, 1)
+    double element_size = 0;   ///< mm, for the seeds; 0: the bounding-box diagonal / 60
+};
+
+/// An O-grid block structure for a long bone: slabs along its principal axis, each cross-section
+/// a centre block and four blocks around it, sized to the bounding box of the surface points in
+/// that section (in the principal frame). The outer vertices lie on the section's box corners,
+/// so the structure roughly encloses the bone; map_blocks (onto the same surface) fits it.
+/// \throw InvalidInput for options out of range or an empty surface.
+BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOptions& options = {});
+
+} // namespace hexmap

@@ -1,0 +1,202 @@
+#include "hexmap/algorithms/hex_optimization.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hexmap/core/errors.h"
+#include "hexmap/core/hex.h"
+
+namespace hexmap {
+
+namespace {
+
+// Scaled Jacobian at the 9 sample points; a zero-length edge reads as 0 (never as good).
+std::array<double, 9> sample_qualities(const hex::Corners& c)
+{
+    std::array<double, 9> q{};
+    auto scaled = [](const Vec3& a, const Vec3& b, const Vec3& d) {
+        const double l = a.norm() * b.norm() * d.norm();
+        return l > 0 ? a.dot(b.cross(d)) / l : 0.0;
+    };
+    for (int k = 0; k < 8; ++k) {
+        const auto& nb = hex::corner_neighbors[k];
+        q[k] = scaled(c[nb[0]] - c[k], c[nb[1]] - c[k], c[nb[2]] - c[k]);
+    }
+    const Vec3 x1 = (c[1] - c[0]) + (c[2] - c[3]) + (c[5] - c[4]) + (c[6] - c[7]);
+    const Vec3 x2 = (c[3] - c[0]) + (c[2] - c[1]) + (c[7] - c[4]) + (c[6] - c[5]);
+    const Vec3 x3 = (c[4] - c[0]) + (c[5] - c[1]) + (c[6] - c[2]) + (c[7] - c[3]);
+    q[8] = scaled(x1, x2, x3);
+    return q;
+}
+
+class Optimizer {
+public:
+    Optimizer(std::vector<Vec3>& p, const std::vector<Hex>& h, const std::vector<VertexRole>& roles,
+              const SurfaceIndex* s, const HexOptimizationOptions& o)
+        : pts_(p), hexes_(h), roles_(roles), surface_(s), opt_(o), incident_(p.size())
+    {
+        for (int e = 0; e < static_cast<int>(h.size()); ++e)
+            for (int k = 0; k < 8; ++k)
+                incident_[h[e][k]].push_back(e);
+    }
+
+    [[nodiscard]] double hex_min(int e) const
+    {
+        const auto q = sample_qualities(hex::corners_of(pts_, hexes_[e]));
+        return *std::min_element(q.begin(), q.end());
+    }
+
+    // Energy and worst quality of the hexes around v.
+    void local(int v, double& energy, double& worst) const
+    {
+        energy = 0;
+        worst = 1;
+        for (int e : incident_[v]) {
+            const auto q = sample_qualities(hex::corners_of(pts_, hexes_[e]));
+            for (double x : q) {
+                const double d = std::max(0.0, opt_.target_quality - x);
+                energy += d * d;
+                worst = std::min(worst, x);
+            }
+        }
+    }
+
+    [[nodiscard]] VertexRole role(int v) const { return roles_.empty() ? VertexRole::free : roles_[v]; }
+
+    // One attempt to improve vertex v; true if it moved.
+    bool improve(int v)
+    {
+        if (role(v) == VertexRole::fixed || incident_[v].empty())
+            return false;
+        double e0 = 0, w0 = 0;
+        local(v, e0, w0);
+        if (e0 <= 0)
+            return false;
+        double min_edge = std::numeric_limits<double>::infinity();
+        for (int e : incident_[v])
+            for (const auto& ed : hex::edges) {
+                const int a = hexes_[e][ed[0]], b = hexes_[e][ed[1]];
+                if (a == v || b == v) {
+                    const double l = (pts_[a] - pts_[b]).norm();
+                    if (l > 0)
+                        min_edge = std::min(min_edge, l);
+                }
+            }
+        if (!std::isfinite(min_edge))
+            return false;
+        const Vec3 x0 = pts_[v];
+        const double h = 1e-4 * min_edge;
+        Vec3 g;
+        for (int k = 0; k < 3; ++k) {
+            double ep = 0, em = 0, w = 0;
+            pts_[v] = x0;
+            pts_[v][k] += h;
+            local(v, ep, w);
+            pts_[v] = x0;
+            pts_[v][k] -= h;
+            local(v, em, w);
+            g[k] = (ep - em) / (2 * h);
+        }
+        pts_[v] = x0;
+        Vec3 normal = Vec3::Zero();
+        if (role(v) == VertexRole::on_surface) {
+            const ClosestPoint cp = surface_->closest_point(x0);
+            normal = surface_->triangle_unit_normal(cp.triangle);
+            g -= g.dot(normal) * normal;
+        }
+        const double gn = g.norm();
+        if (!(gn > 0))
+            return false;
+        const Vec3 dir = -g / gn;
+        double step = opt_.initial_step * min_edge;
+        for (int tries = 0; tries < 12; ++tries, step *= 0.5) {
+            Vec3 x = x0 + step * dir;
+            if (role(v) == VertexRole::on_surface)
+                x = surface_->closest_point(x).point;
+            pts_[v] = x;
+            double e1 = 0, w1 = 0;
+            local(v, e1, w1);
+            if (e1 < e0 && w1 >= w0) {
+                return true;
+            }
+        }
+        pts_[v] = x0;
+        return false;
+    }
+
+    HexOptimizationResult run(const ProgressCallback& progress)
+    {
+        HexOptimizationResult r;
+        summarize(r.min_quality_before, r.inverted_before);
+        std::vector<char> active(pts_.size(), 0);
+        auto mark_bad = [&]() {
+            std::fill(active.begin(), active.end(), 0);
+            bool any = false;
+            for (int e = 0; e < static_cast<int>(hexes_.size()); ++e)
+                if (hex_min(e) < opt_.target_quality) {
+                    any = true;
+                    for (int v : hexes_[e])
+                        active[v] = 1;
+                }
+            return any;
+        };
+        for (r.sweeps = 0; r.sweeps < opt_.max_sweeps; ++r.sweeps) {
+            if (!mark_bad())
+                break;
+            int moved = 0;
+            for (int v = 0; v < static_cast<int>(pts_.size()); ++v)
+                if (active[v] && improve(v))
+                    ++moved;
+            r.moves += moved;
+            if (moved == 0)
+                break;
+            if (progress && (r.sweeps % 10) == 9) {
+                double m = 0;
+                int inv = 0;
+                summarize(m, inv);
+                report(progress, MessageKind::info,
+                       "optimisation sweep " + std::to_string(r.sweeps + 1) + ": min scaled Jacobian " +
+                           std::to_string(m) + ", " + std::to_string(inv) + " inverted");
+            }
+        }
+        summarize(r.min_quality_after, r.inverted_after);
+        r.target_reached = r.min_quality_after >= opt_.target_quality;
+        return r;
+    }
+
+private:
+    void summarize(double& min_q, int& inverted) const
+    {
+        min_q = 1;
+        inverted = 0;
+        for (int e = 0; e < static_cast<int>(hexes_.size()); ++e) {
+            const double q = hex_min(e);
+            min_q = std::min(min_q, q);
+            inverted += q <= 0;
+        }
+    }
+
+    std::vector<Vec3>& pts_;
+    const std::vector<Hex>& hexes_;
+    const std::vector<VertexRole>& roles_;
+    const SurfaceIndex* surface_;
+    HexOptimizationOptions opt_;
+    std::vector<std::vector<int>> incident_;
+};
+
+} // namespace
+
+HexOptimizationResult optimize_hexes(std::vector<Vec3>& points, const std::vector<Hex>& hexes,
+                                     const std::vector<VertexRole>& roles, const SurfaceIndex* surface,
+                                     const HexOptimizationOptions& options, const ProgressCallback& progress)
+{
+    if (!roles.empty() && roles.size() != points.size())
+        throw InvalidInput("hex optimisation: " + std::to_string(roles.size()) + " vertex roles for " +
+                           std::to_string(points.size()) + " points");
+    if (!surface && std::find(roles.begin(), roles.end(), VertexRole::on_surface) != roles.end())
+        throw InvalidInput("hex optimisation: vertices on a surface need the surface");
+    Optimizer o(points, hexes, roles, surface, options);
+    return o.run(progress);
+}
+
+} // namespace hexmap

@@ -1,0 +1,131 @@
+#include "hexmap/algorithms/mapping.h"
+
+#include <chrono>
+
+#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/spatial.h"
+#include "hexmap/algorithms/thin_plate_spline.h"
+#include "hexmap/core/errors.h"
+
+namespace hexmap {
+
+namespace {
+
+class StageClock {
+public:
+    StageClock(MapResult& r, const ProgressCallback& p) : r_(r), p_(p) {}
+    void start(const std::string& name)
+    {
+        stop();
+        name_ = name;
+        t0_ = std::chrono::steady_clock::now();
+        report(p_, MessageKind::stage, name);
+    }
+    void stop()
+    {
+        if (name_.empty())
+            return;
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+        r_.timings.push_back({name_, s});
+        name_.clear();
+    }
+
+private:
+    MapResult& r_;
+    const ProgressCallback& p_;
+    std::string name_;
+    std::chrono::steady_clock::time_point t0_;
+};
+
+} // namespace
+
+std::vector<Vec3> sample_exterior_faces(const BlockStructure& blocks, const HexTopology& topology, int n)
+{
+    n = std::max(n, 2);
+    std::vector<Vec3> out;
+    out.reserve(topology.exterior_faces.size() * static_cast<size_t>(n * n));
+    for (const BlockFace& f : topology.exterior_faces) {
+        const Vec3 &a = blocks.points[f.v[0]], &b = blocks.points[f.v[1]], &c = blocks.points[f.v[2]],
+                   &d = blocks.points[f.v[3]];
+        for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j) {
+                const double u = (i + 0.5) / n, v = (j + 0.5) / n;
+                out.push_back((1 - u) * (1 - v) * a + u * (1 - v) * b + u * v * c + (1 - u) * v * d);
+            }
+    }
+    return out;
+}
+
+MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target, const TriangleSurface* template_surface,
+                     const MapOptions& options, const ProgressCallback& progress)
+{
+    MapResult r;
+    StageClock clock(r, progress);
+    const int np = static_cast<int>(blocks.points.size());
+
+    clock.start("topology");
+    const HexTopology topo = hex_topology(blocks.blocks, np);
+    if (topo.exterior_vertices.size() < 4)
+        throw InvalidInput("the block structure has fewer than 4 exterior vertices");
+    r.exterior_vertices = static_cast<int>(topo.exterior_vertices.size());
+    const SurfaceIndex target_index(target);
+    r.target_diagonal = target_index.diagonal();
+
+    clock.start("registration");
+    r.surface_to_surface = template_surface != nullptr;
+    const std::vector<Vec3> source =
+        template_surface ? template_surface->points : sample_exterior_faces(blocks, topo, options.face_samples);
+    r.registration = register_points(source, target.points, options.registration, progress);
+    std::vector<Vec3> pts(blocks.points.size());
+    for (int i = 0; i < np; ++i)
+        pts[i] = r.registration.transform.apply(blocks.points[i]);
+    // A mirroring transform would turn every block inside out; registration never mirrors,
+    // so the block orientation is kept.
+
+    if (options.enclose) {
+        clock.start("enclose");
+        r.enclose = enclose_surface(pts, blocks.blocks, topo, target_index, options.enclose_options, progress);
+    }
+
+    clock.start("displacement");
+    const std::vector<Vec3> before = pts;
+    r.displacement = map_to_surface(pts, topo, target_index, options.displacement, progress);
+
+    clock.start("thin-plate spline");
+    std::vector<Vec3> from, to;
+    for (int v : topo.exterior_vertices) {
+        from.push_back(before[v]);
+        to.push_back(pts[v]);
+    }
+    const ThinPlateSpline tps = fit_thin_plate_spline(from, to);
+    for (int v = 0; v < np; ++v)
+        if (!topo.is_exterior[v])
+            pts[v] = tps.apply(before[v]);
+    r.min_scaled_jacobian_after_spline = min_scaled_jacobian(pts, blocks.blocks);
+    r.inverted_after_spline = static_cast<int>(blocks_below(pts, blocks.blocks, 0.0).size());
+
+    clock.start("block repair");
+    std::vector<VertexRole> roles(np, VertexRole::free);
+    for (int v : topo.exterior_vertices)
+        roles[v] = VertexRole::on_surface;
+    r.repair = optimize_hexes(pts, blocks.blocks, roles, &target_index, options.repair, progress);
+
+    clock.start("checks");
+    r.min_scaled_jacobian = min_scaled_jacobian(pts, blocks.blocks);
+    r.inverted_blocks = blocks_below(pts, blocks.blocks, 0.0);
+    double sum = 0;
+    for (int v : topo.exterior_vertices) {
+        const double d = target_index.closest_point(pts[v]).distance;
+        sum += d;
+        r.max_exterior_distance = std::max(r.max_exterior_distance, d);
+    }
+    r.mean_exterior_distance = sum / static_cast<double>(topo.exterior_vertices.size());
+    clock.stop();
+
+    r.blocks.points = std::move(pts);
+    r.blocks.blocks = blocks.blocks;
+    r.blocks.seeds = blocks.seeds;
+    return r;
+}
+
+} // namespace hexmap

@@ -1,0 +1,68 @@
+#pragma once
+/// \file mapping.h
+/// \brief Mapping a template building-block structure onto a subject's bone surface
+/// (the thesis's chapter III): register, enclose, map the exterior vertices onto the surface,
+/// place the interior by a thin-plate spline, and repair any block the steps turned inside out.
+
+#include <string>
+#include <vector>
+
+#include "hexmap/algorithms/displacement.h"
+#include "hexmap/algorithms/enclose.h"
+#include "hexmap/algorithms/hex_optimization.h"
+#include "hexmap/algorithms/registration.h"
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap {
+
+/// Options of map_blocks.
+struct MapOptions {
+    RegistrationOptions registration;
+    bool enclose = true; ///< run the enclose step
+    EncloseOptions enclose_options;
+    DisplacementOptions displacement;
+    /// Repair of blocks left poor by the mapping: exterior vertices slide on the target, interior
+    /// ones move freely, until every block's scaled Jacobian reaches `repair.target_quality`.
+    HexOptimizationOptions repair{0.2, 200, 0.25};
+    /// Without a template surface, registration uses points sampled on the exterior block faces:
+    /// this many per face side (>= 2).
+    int face_samples = 6;
+};
+
+/// Wall-clock time of one stage.
+struct StageTime {
+    std::string stage;
+    double seconds = 0;
+};
+
+/// Outcome of map_blocks.
+struct MapResult {
+    BlockStructure blocks;                ///< the mapped structure (seeds kept)
+    RegistrationResult registration;
+    bool surface_to_surface = false;      ///< registration used the template surface
+    EncloseResult enclose;
+    DisplacementResult displacement;
+    double min_scaled_jacobian_after_spline = 0;
+    int inverted_after_spline = 0;        ///< blocks with scaled Jacobian <= 0 before repair
+    HexOptimizationResult repair;
+    double min_scaled_jacobian = 0;       ///< of the final blocks
+    std::vector<int> inverted_blocks;     ///< final blocks with scaled Jacobian <= 0 (should be none)
+    int exterior_vertices = 0;
+    double max_exterior_distance = 0;     ///< mm, exterior block vertices to the target surface
+    double mean_exterior_distance = 0;    ///< mm
+    double target_diagonal = 0;           ///< mm
+    std::vector<StageTime> timings;
+};
+
+/// Maps `blocks` (the template) onto `target`. `template_surface` (may be null) is the bone the
+/// template was made on; with it, registration is surface to surface.
+/// \throw InvalidInput for unusable inputs (see hex_topology, register_points).
+MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target, const TriangleSurface* template_surface,
+                     const MapOptions& options = {}, const ProgressCallback& progress = {});
+
+/// Points sampled on the exterior faces of `blocks`: an n-by-n bilinear grid per face.
+std::vector<Vec3> sample_exterior_faces(const BlockStructure& blocks, const HexTopology& topology, int n);
+
+} // namespace hexmap

@@ -1,0 +1,19 @@
+#pragma once
+/// \file tolerances.h
+/// \brief Every tolerance hexmap uses, relative to the model size (bounding-box diagonal) unless
+/// its name says otherwise. Kept in one place so no absolute epsilon hides in an algorithm.
+
+namespace hexmap::tolerance {
+
+/// Triangles whose area is below this fraction of diagonal^2 count as degenerate.
+inline constexpr double degenerate_triangle_area = 1e-14;
+/// Points closer than this fraction of the diagonal count as coincident.
+inline constexpr double coincident_points = 1e-9;
+/// Relative change of the ICP residual below which ICP has converged.
+inline constexpr double icp_relative_change = 1e-7;
+/// A block is "inverted" when a corner's scaled Jacobian is at or below this value.
+inline constexpr double inverted_scaled_jacobian = 0.0;
+/// Offset beyond the surface, as a fraction of the diagonal, that enclosed faces are pushed to.
+inline constexpr double enclose_margin = 0.01;
+
+} // namespace hexmap::tolerance

@@ -1,0 +1,60 @@
+#pragma once
+// Small geometric fixtures built in code: an ellipsoid standing in for a bone, box-shaped block
+// structures.
+#include <cmath>
+#include <numbers>
+
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap::test {
+
+/// A closed, outward-oriented triangulated ellipsoid with semi-axes (a, b, c), centred at `c0`.
+inline TriangleSurface make_ellipsoid(double a, double b, double c, int rings = 24, int segments = 48,
+                                      const Vec3& c0 = Vec3::Zero())
+{
+    TriangleSurface s;
+    s.points.push_back(c0 + Vec3(0, 0, c));
+    for (int i = 1; i < rings; ++i) {
+        const double th = std::numbers::pi * i / rings;
+        for (int j = 0; j < segments; ++j) {
+            const double ph = 2 * std::numbers::pi * j / segments;
+            s.points.push_back(c0 + Vec3(a * std::sin(th) * std::cos(ph), b * std::sin(th) * std::sin(ph), c * std::cos(th)));
+        }
+    }
+    s.points.push_back(c0 + Vec3(0, 0, -c));
+    const int south = static_cast<int>(s.points.size()) - 1;
+    auto id = [&](int ring, int seg) { return 1 + (ring - 1) * segments + (seg % segments); };
+    for (int j = 0; j < segments; ++j)
+        s.triangles.push_back({0, id(1, j), id(1, j + 1)});
+    for (int i = 1; i < rings - 1; ++i)
+        for (int j = 0; j < segments; ++j) {
+            s.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+            s.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        }
+    for (int j = 0; j < segments; ++j)
+        s.triangles.push_back({south, id(rings - 1, j + 1), id(rings - 1, j)});
+    return s;
+}
+
+/// A grid of nx * ny * nz box blocks filling [lo, hi], vertices shared, VTK order, seeds `seed`.
+inline BlockStructure make_box_blocks(int nx, int ny, int nz, const Vec3& lo, const Vec3& hi, Seed seed = {3, 3, 3})
+{
+    BlockStructure b;
+    auto vid = [&](int i, int j, int k) { return i + (nx + 1) * (j + (ny + 1) * k); };
+    for (int k = 0; k <= nz; ++k)
+        for (int j = 0; j <= ny; ++j)
+            for (int i = 0; i <= nx; ++i)
+                b.points.push_back(lo + Vec3(double(i) / nx, double(j) / ny, double(k) / nz).cwiseProduct(hi - lo));
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+                b.blocks.push_back({vid(i, j, k), vid(i + 1, j, k), vid(i + 1, j + 1, k), vid(i, j + 1, k),
+                                    vid(i, j, k + 1), vid(i + 1, j, k + 1), vid(i + 1, j + 1, k + 1),
+                                    vid(i, j + 1, k + 1)});
+                b.seeds.push_back(seed);
+            }
+    return b;
+}
+
+} // namespace hexmap::test

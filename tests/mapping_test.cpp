@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include "fixtures.h"
+#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/displacement.h"
+#include "hexmap/algorithms/enclose.h"
+#include "hexmap/algorithms/mapping.h"
+#include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/surface_check.h"
+#include "hexmap/core/errors.h"
+#include "hexmap/io/io.h"
+#include "test_data.h"
+
+namespace hexmap {
+namespace {
+
+TEST(BlockTopologyTest, BoxGridExterior)
+{
+    const BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(0, 0, 0), Vec3(3, 3, 3));
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    EXPECT_EQ(t.exterior_faces.size(), 54u);
+    EXPECT_EQ(t.exterior_vertices.size(), 64u - 8u);
+    EXPECT_EQ(t.neighbour_pairs.size(), 54u);
+    const auto n = exterior_vertex_normals(b.points, t);
+    EXPECT_NEAR(n[0].dot(Vec3(-1, -1, -1).normalized()), 1.0, 1e-12); // a corner points out diagonally
+}
+
+TEST(BlockTopologyTest, RejectsNonConformingBlocks)
+{
+    BlockStructure b = test::make_box_blocks(2, 1, 1, Vec3(0, 0, 0), Vec3(2, 1, 1));
+    // Detach one vertex of the shared face: the two blocks now share 3 vertices.
+    b.points.push_back(b.points[b.blocks[1][0]]);
+    b.blocks[1][0] = static_cast<int>(b.points.size()) - 1;
+    EXPECT_THROW(check_blocks(b, "nc.vtk"), InvalidInput);
+}
+
+TEST(BlockTopologyTest, ReportsAndReordersInsideOutBlocks)
+{
+    BlockStructure b = test::make_box_blocks(2, 1, 1, Vec3(0, 0, 0), Vec3(2, 1, 1));
+    Hex& h = b.blocks[1];
+    h = Hex{h[1], h[0], h[3], h[2], h[5], h[4], h[7], h[6]};
+    BlockStructure copy = b;
+    const auto r = check_blocks(copy, "x.vtk");
+    ASSERT_EQ(r.inverted_blocks.size(), 1u);
+    EXPECT_EQ(r.inverted_blocks[0], 1);
+    BlockCheckOptions o;
+    o.reorder_inside_out = true;
+    const auto r2 = check_blocks(b, "x.vtk", o);
+    EXPECT_TRUE(r2.inverted_blocks.empty());
+    EXPECT_EQ(r2.reordered_blocks, std::vector<int>{1});
+}
+
+TEST(SeedingTest, ChordsOfAGrid)
+{
+    const BlockStructure b = test::make_box_blocks(3, 2, 1, Vec3(0, 0, 0), Vec3(3, 2, 1));
+    const Chords c = block_chords(b.blocks);
+    EXPECT_EQ(c.count, 3 + 2 + 1);
+    std::vector<Seed> s = b.seeds;
+    EXPECT_TRUE(seed_conflicts(b.blocks, s).empty());
+    s[0][hex::seed_component_of_axis[1]] = 7; // block 0's s axis is shared with blocks 1 and 2
+    const auto conflicts = seed_conflicts(b.blocks, s);
+    ASSERT_EQ(conflicts.size(), 1u);
+    const auto fixed = make_seeds_consistent(b.blocks, s);
+    EXPECT_TRUE(seed_conflicts(b.blocks, fixed).empty());
+    EXPECT_EQ(hex::nodes_along(fixed[2], 1), 7);
+    EXPECT_EQ(hex::nodes_along(fixed[3], 1), 3); // another chord, untouched
+}
+
+TEST(SeedingTest, FromElementSize)
+{
+    const BlockStructure b = test::make_box_blocks(2, 1, 1, Vec3(0, 0, 0), Vec3(4, 1, 1));
+    const auto s = seeds_from_element_size(b, 0.5);
+    EXPECT_EQ(hex::nodes_along(s[0], 0), 5); // edge 2 mm / 0.5 + 1
+    EXPECT_EQ(hex::nodes_along(s[0], 1), 3);
+    EXPECT_EQ(element_count(s), 2 * 4 * 2 * 2);
+    EXPECT_THROW(seeds_from_element_size(b, 0), InvalidInput);
+    const auto n = seeds_for_element_count(b, 1000);
+    EXPECT_NEAR(static_cast<double>(element_count(n)), 1000, 300);
+}
+
+// Displacement mapping puts the exterior vertices of a box structure on an ellipsoid.
+TEST(DisplacementTest, BoxOntoEllipsoid)
+{
+    const TriangleSurface e = test::make_ellipsoid(12, 7, 5, 32, 64);
+    const double diag = bounding_box(e).diagonal();
+    const SurfaceIndex idx(e);
+    BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(-14, -9, -7), Vec3(14, 9, 7));
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    const DisplacementResult r = map_to_surface(b.points, t, idx, {});
+    EXPECT_EQ(r.vertices, 56);
+    for (int v : t.exterior_vertices)
+        EXPECT_LT(idx.closest_point(b.points[v]).distance, 1e-3 * diag);
+    EXPECT_LT(r.max_distance, 1e-3 * diag);
+}
+
+TEST(EncloseTest, PushesFacesOutUntilTheBlocksEnclose)
+{
+    const TriangleSurface e = test::make_ellipsoid(12, 7, 5, 32, 64);
+    const SurfaceIndex idx(e);
+    BlockStructure b = test::make_box_blocks(2, 2, 2, Vec3(-8, -5, -3), Vec3(8, 5, 3));
+    const auto before = b.points;
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    const EncloseResult r = enclose_surface(b.points, b.blocks, t, idx, {});
+    EXPECT_LT(r.inside_before, 0.9);
+    EXPECT_EQ(r.inside_after, 1.0);
+    for (int v : t.exterior_vertices) // never inward
+        EXPECT_GE(b.points[v].cwiseAbs().maxCoeff(), before[v].cwiseAbs().maxCoeff() - 1e-12);
+}
+
+TEST(MappingTest, BoxOntoEllipsoidEndToEnd)
+{
+    const TriangleSurface e = test::make_ellipsoid(12, 7, 5, 32, 64);
+    const BlockStructure b = test::make_box_blocks(3, 2, 2, Vec3(-1, -1, -1), Vec3(2, 1, 1));
+    MapOptions o;
+    o.registration.initial_alignment = true;
+    const MapResult r = map_blocks(b, e, nullptr, o);
+    EXPECT_TRUE(r.inverted_blocks.empty());
+    EXPECT_LT(r.max_exterior_distance, 1e-3 * r.target_diagonal);
+    EXPECT_EQ(r.blocks.seeds, b.seeds);
+}
+
+struct PhalanxCase {
+    const char* name;
+    const char* target;
+};
+
+class PhalanxMapping : public ::testing::TestWithParam<PhalanxCase> {};
+
+// The thesis's cases 1 and 2 with IA-FEMesh's own template.
+TEST_P(PhalanxMapping, SlowIaFemeshTemplateOntoRealPhalanx)
+{
+    HEXMAP_REQUIRE_SHARED(target_path, GetParam().target);
+    BlockStructure blocks = io::read_blocks(test::example_dir() / "1P_4Box_Gaus05Hypercube.vtk");
+    check_blocks(blocks, "template");
+    TriangleSurface tsurf = io::read_surface(test::example_dir() / "iafemesh_1P-SC05030303R_hexmesh_boundary.stl");
+    prepare_surface(tsurf, "template surface");
+    TriangleSurface target = io::read_surface(target_path);
+    prepare_surface(target, "target");
+    const MapResult r = map_blocks(blocks, target, &tsurf, {});
+    EXPECT_TRUE(r.inverted_blocks.empty()) << r.inverted_blocks.size() << " inverted";
+    EXPECT_GT(r.min_scaled_jacobian, 0.0);
+    EXPECT_LT(r.max_exterior_distance, 0.05);
+    EXPECT_TRUE(r.registration.converged);
+    EXPECT_EQ(r.blocks.seeds, blocks.seeds);
+}
+
+INSTANTIATE_TEST_SUITE_P(Thesis, PhalanxMapping,
+                         ::testing::Values(PhalanxCase{"proximal", "phalanx/opensim_mobl_r_index_proximal.stl"},
+                                           PhalanxCase{"distal", "phalanx/opensim_mobl_r_index_distal.stl"}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+} // namespace
+} // namespace hexmap
