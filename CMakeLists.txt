@@ -34,6 +34,10 @@ add_library(hexmap
   src/hexmap/io/ply.cpp
   src/hexmap/io/vtk_legacy.cpp
   src/hexmap/io/vtk_xml.cpp
+  src/hexmap/io/fe_export.cpp
+  src/hexmap/io/abaqus.cpp
+  src/hexmap/io/febio.cpp
+  src/hexmap/io/gmsh.cpp
   # HEXMAP_IO_SOURCES
   src/hexmap/algorithms/quality.cpp
   src/hexmap/algorithms/spatial.cpp
@@ -47,6 +51,7 @@ add_library(hexmap
   src/hexmap/algorithms/mapping.cpp
   src/hexmap/algorithms/seeding.cpp
   src/hexmap/algorithms/block_templates.cpp
+  src/hexmap/algorithms/meshing.cpp
   # HEXMAP_ALGORITHM_SOURCES
 )
 add_library(hexmap::hexmap ALIAS hexmap)

@@ -10,6 +10,8 @@ add_executable(hexmap_tests
   thin_plate_spline_test.cpp
   registration_test.cpp
   mapping_test.cpp
+  fe_export_test.cpp
+  calculix_test.cpp
   # HEXMAP_TEST_SOURCES
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest

@@ -565,9 +565,11 @@ TEST_F(IoTest, VtkLegacyReadsWhatVtkWrites)
             EXPECT_EQ(b.seeds[1], (hexmap::Seed{2, 3, 4}));
             const HexGrid g = hexmap::io::read_hex_grid(p);
             ASSERT_EQ(g.cell_data.size(), 2u);
-            for (const CellArray& a : g.cell_data)
-                if (a.name == "q")
+            for (const CellArray& a : g.cell_data) {
+                if (a.name == "q") {
                     EXPECT_EQ(a.values, (std::vector<double>{0.125, -3}));
+                }
+            }
         }
 }
 
@@ -663,7 +665,7 @@ TEST_F(IoTest, VtkBlocksValidateMeshSeed)
     const std::vector<std::pair<std::string, std::string>> cases = {
         {"FIELD f 1\nMesh_Seed 2 1 int\n5 4\n", "Mesh_Seed has 2 components, 3 expected"},
         {"FIELD f 1\nMesh_Seed 3 1 int\n5 1 4\n", "Mesh_Seed of block 0 is 1, node counts must be >= 2"},
-        {"FIELD f 1\nMesh_Seed 3 1 double\n5 2.5 4\n", "node counts must be integers"},
+        {"FIELD f 1\nMesh_Seed 3 1 double\n5 2.5 4\n", "Mesh_Seed of block 0 is 2.5, node counts must be integers"},
     };
     for (const auto& [tail, msg] : cases) {
         const fs::path p = dir_ / "b.vtk";
@@ -778,12 +780,12 @@ TEST_F(IoTest, ReadersRejectUnknownAndMissingFiles)
     expect_io_error([&] { hexmap::io::read_hex_grid(dir_ / "missing.vtu"); }, {"missing.vtu: cannot open"});
     expect_io_error([&] { hexmap::io::parse_surface("x", "dxf", "a.dxf"); }, {"a.dxf: unknown surface format"});
     spit(dir_ / "garbage.vtu", "<VTKFile type=\"UnstructuredGrid\"><oops");
-    expect_io_error([&] { hexmap::io::read_hex_grid(dir_ / "garbage.vtu"); }, {"garbage.vtu: "});
+    expect_io_error([&] { hexmap::io::read_hex_grid(dir_ / "garbage.vtu"); }, {"garbage.vtu: ", "XML", "unclosed token"});
     spit(dir_ / "garbage.vtp", std::string(100, 'z'));
-    expect_io_error([&] { hexmap::io::read_surface(dir_ / "garbage.vtp"); }, {"garbage.vtp: "});
+    expect_io_error([&] { hexmap::io::read_surface(dir_ / "garbage.vtp"); }, {"garbage.vtp: ", "syntax error"});
     hexmap::io::write_hex_grid(dir_ / "grid.vtu", two_hexes());
     fs::rename(dir_ / "grid.vtu", dir_ / "grid.vtp");
-    expect_io_error([&] { hexmap::io::read_surface(dir_ / "grid.vtp"); }, {"grid.vtp: "});
+    expect_io_error([&] { hexmap::io::read_surface(dir_ / "grid.vtp"); }, {"grid.vtp: ", "PolyData"});
 }
 
 // ------------------------------------------------------------------------------- truncation and garbage
@@ -827,6 +829,9 @@ TEST_F(IoTest, EveryReaderRejectsTruncatedFiles)
     };
     for (TruncationCase c : cases) {
         SCOPED_TRACE(c.name);
+        // A cut right after the last number before an optional section gives a valid file.
+        if (c.format == "grid")
+            c.must_fail_below = c.bytes.find_last_not_of(" \n", c.must_fail_below - 1) + 1;
         if (c.must_fail_below == 0)
             c.must_fail_below = c.bytes.size() - 1; // everything but the final line break matters
         ASSERT_NO_THROW(parse_any(c.format, c.bytes, "full"));

@@ -147,7 +147,7 @@ TEST_P(PhalanxMapping, SlowIaFemeshTemplateOntoRealPhalanx)
 INSTANTIATE_TEST_SUITE_P(Thesis, PhalanxMapping,
                          ::testing::Values(PhalanxCase{"proximal", "phalanx/opensim_mobl_r_index_proximal.stl"},
                                            PhalanxCase{"distal", "phalanx/opensim_mobl_r_index_distal.stl"}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 } // namespace
 } // namespace hexmap

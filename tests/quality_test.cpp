@@ -576,7 +576,8 @@ TEST(QualityVtk, FullMesh_matches_vtkMeshQuality)
     }
     const hexmap::QualitySummary s = hexmap::summarize_quality(mesh);
 
-    std::size_t vtk_le0 = 0, vtk_degenerate = 0, skew_sentinel = 0, volume_differs = 0;
+    std::size_t vtk_le0 = 0, vtk_degenerate = 0, skew_sentinel = 0, volume_differs = 0,
+                edge_ratio_differs = 0;
     double d_sj = 0, d_jac = 0, d_skew = 0, d_er = 0, d_centre = 0, d_volume = 0;
     for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c) {
         vtkCell* cell = grid->GetCell(c);
@@ -617,6 +618,7 @@ TEST(QualityVtk, FullMesh_matches_vtkMeshQuality)
             EXPECT_GE(q.edge_ratio, ver * (1 - 1e-12)) << "element " << c;
             EXPECT_NEAR(vtk91_edge_ratio(corners), ver, 1e-6 * ver) << "element " << c;
             d_er = std::max(d_er, std::abs(vtk91_edge_ratio(corners) - ver) / ver);
+            edge_ratio_differs += q.edge_ratio > ver * (1 + 1e-6) ? 1 : 0;
         }
 
         // VTK 9.1's hex volume is the centre Jacobian; ours is the exact integral.
@@ -641,6 +643,7 @@ TEST(QualityVtk, FullMesh_matches_vtkMeshQuality)
               << ", total volume " << s.total_volume << " mm^3\n"
               << "[ info     ] max |diff| vs VTK: SJ " << d_sj << ", Jacobian (rel) " << d_jac << ", skew "
               << d_skew << " (" << skew_sentinel << " VTK 1e30), edge ratio VTK-9.1 formula (rel) " << d_er
+              << " (the 12-edge ratio is larger in " << edge_ratio_differs << ")"
               << ", centre Jacobian vs VTK volume (rel) " << d_centre << ", exact volume vs VTK volume (rel) "
               << d_volume << " (" << volume_differs << " elements differ by > 1e-6)\n";
 }

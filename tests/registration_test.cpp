@@ -68,7 +68,7 @@ TEST_P(RecoveryTest, RecoversKnownTransformOfRealPhalanx)
 INSTANTIATE_TEST_SUITE_P(Modes, RecoveryTest,
                          ::testing::Values(Case{"rigid", RegistrationMode::rigid, false},
                                            Case{"similarity", RegistrationMode::similarity, true}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST(RegistrationTest, AffineRecoversAnisotropicScaling)
 {

@@ -20,6 +20,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "hexmap/core/blocks.h"
@@ -97,15 +98,15 @@ struct DistortionLimits {
 
 /// All metrics of one hex, computed together (same values as the single functions).
 struct HexQuality {
-    double scaled_jacobian = -1;      ///< dimensionless, [-1, 1]
-    double jacobian = 0;              ///< mm^3
-    double volume = 0;                ///< mm^3, signed
-    double skew = 1;                  ///< dimensionless, [0, 1]
-    double edge_ratio = 0;            ///< dimensionless, >= 1
-    double min_angle = 0;             ///< degrees
-    double max_angle = 180;           ///< degrees
-    bool collapsed_edge = false;      ///< some edge is collapsed
-    bool finite = true;               ///< every coordinate is finite
+    double scaled_jacobian = -1;                                 ///< dimensionless, [-1, 1]
+    double jacobian = 0;                                         ///< mm^3
+    double volume = 0;                                           ///< mm^3, signed
+    double skew = 1;                                             ///< dimensionless, [0, 1]
+    double edge_ratio = std::numeric_limits<double>::infinity(); ///< dimensionless, >= 1
+    double min_angle = 0;                                        ///< degrees
+    double max_angle = 180;                                      ///< degrees
+    bool collapsed_edge = false;                                 ///< some edge is collapsed
+    bool finite = true;                                          ///< every coordinate is finite
     bool angle_out_of_bounds = false; ///< some corner angle is outside the limits' window
     bool distorted = false;           ///< IA-FEMesh's rule (hex_is_distorted)
 };
@@ -136,7 +137,7 @@ struct WorstElement {
     Vec3 centroid = Vec3::Zero(); ///< mean of the 8 corners, mm
 };
 
-/// Quality of a hex mesh. Statistics of an empty mesh are NaN; its counts are 0.
+/// Quality of a hex mesh. For an empty mesh the statistics are NaN, the counts and total_volume 0.
 struct QualitySummary {
     std::size_t elements = 0;
     std::vector<double> scaled_jacobian; ///< #E hex_scaled_jacobian per element

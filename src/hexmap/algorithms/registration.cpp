@@ -143,7 +143,7 @@ public:
             std::vector<Pair>& v = *set;
             size_t keep = v.size();
             if (trim && opt_.trim_fraction > 0) {
-                keep = std::max<size_t>(4, static_cast<size_t>(v.size() * (1.0 - opt_.trim_fraction)));
+                keep = std::max<size_t>(4, static_cast<size_t>(static_cast<double>(v.size()) * (1.0 - opt_.trim_fraction)));
                 keep = std::min(keep, v.size());
                 std::nth_element(v.begin(), v.begin() + static_cast<long>(keep - 1), v.end(),
                                  [](const Pair& a, const Pair& b) { return a.d2 < b.d2; });

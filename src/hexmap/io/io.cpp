@@ -73,6 +73,13 @@ std::string shown(std::string_view s)
     return r + "'";
 }
 
+std::string number_text(double v)
+{
+    char buf[32];
+    const auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
+    return ec == std::errc() ? std::string(buf, p) : std::string("?");
+}
+
 std::int64_t checked_mul(std::int64_t a, std::int64_t b, const std::string& name, const char* what)
 {
     std::int64_t r = 0;
@@ -415,6 +422,11 @@ void write_stl(const std::filesystem::path& path, const TriangleSurface& surface
     });
 }
 
+HexGrid parse_legacy_hex_grid(std::string_view bytes, const std::string& name)
+{
+    return detail::parse_legacy_grid(bytes, name);
+}
+
 HexGrid read_hex_grid(const std::filesystem::path& path)
 {
     const std::string name = path.string();
@@ -447,10 +459,10 @@ BlockStructure read_blocks(const std::filesystem::path& path)
             for (std::size_t k = 0; k < 3; ++k) {
                 const double v = a.values[3 * i + k];
                 if (!(v >= 2))
-                    detail::fail(name, "Mesh_Seed of block " + std::to_string(i) + " is " + std::to_string(v) +
+                    detail::fail(name, "Mesh_Seed of block " + std::to_string(i) + " is " + detail::number_text(v) +
                                            ", node counts must be >= 2");
                 if (v != std::floor(v) || v > std::numeric_limits<int>::max())
-                    detail::fail(name, "Mesh_Seed of block " + std::to_string(i) + " is " + std::to_string(v) +
+                    detail::fail(name, "Mesh_Seed of block " + std::to_string(i) + " is " + detail::number_text(v) +
                                            ", node counts must be integers");
                 b.seeds[i][k] = static_cast<int>(v);
             }

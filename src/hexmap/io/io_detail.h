@@ -26,6 +26,9 @@ std::string lower(std::string_view s);
 /// `s` quoted for an error message, shortened and with non-printable bytes escaped.
 std::string shown(std::string_view s);
 
+/// Shortest text that reads back as `v` ("2.5", "1", "1e-07").
+std::string number_text(double v);
+
 /// `a * b`, failing with "<name>: <what> is too large" on overflow or a negative operand.
 std::int64_t checked_mul(std::int64_t a, std::int64_t b, const std::string& name, const char* what);
 
@@ -103,6 +106,7 @@ TriangleSurface parse_stl(std::string_view bytes, const std::string& name);
 TriangleSurface parse_obj(std::string_view bytes, const std::string& name);
 TriangleSurface parse_ply(std::string_view bytes, const std::string& name);
 TriangleSurface parse_legacy_surface(std::string_view bytes, const std::string& name);
+HexGrid parse_legacy_grid(std::string_view bytes, const std::string& name);
 
 /// Writes `grid` as legacy VTK 4.2 ASCII to `path` (no atomic rename here).
 void write_legacy_hex_grid_to(const std::filesystem::path& path, const HexGrid& grid, const std::string& name);

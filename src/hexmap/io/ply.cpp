@@ -83,7 +83,7 @@ public:
     {
         const double v = scalar(t, "list count");
         if (!(v >= 0) || v != std::floor(v) || v > static_cast<double>(c_.data().size()))
-            c_.fail_plain("invalid list count " + std::to_string(v));
+            c_.fail_plain("invalid list count " + number_text(v));
         return static_cast<std::int64_t>(v);
     }
 
@@ -233,7 +233,7 @@ TriangleSurface parse_ply(std::string_view bytes, const std::string& name)
                     for (std::int64_t j = 0; j < n; ++j) {
                         const double v = r.scalar(p.type, "vertex index");
                         if (!(v >= 0) || v != std::floor(v) || v > static_cast<double>(std::numeric_limits<int>::max()))
-                            c.fail_plain("face " + std::to_string(i) + " has an invalid vertex index " + std::to_string(v));
+                            c.fail_plain("face " + std::to_string(i) + " has an invalid vertex index " + number_text(v));
                         poly.push_back(static_cast<std::int64_t>(v));
                     }
                     for (std::size_t j = 1; j + 1 < poly.size(); ++j) {

@@ -30,6 +30,14 @@ struct LegacyData {
     std::vector<CellArray> cell_data;
 };
 
+std::string upper(std::string s)
+{
+    for (char& ch : s)
+        if (ch >= 'a' && ch <= 'z')
+            ch = static_cast<char>(ch - 'a' + 'A');
+    return s;
+}
+
 enum class Kind { bit, i8, u8, i16, u16, i32, u32, i64, u64, f32, f64 };
 
 std::size_t size_of(Kind k)
@@ -142,7 +150,7 @@ private:
             c_.fail("DATASET expected");
         d_.dataset = lower(c_.expect_token("dataset type"));
         if (d_.dataset != "polydata" && d_.dataset != "unstructured_grid")
-            c_.fail_plain("dataset type " + d_.dataset + " is not supported (POLYDATA or UNSTRUCTURED_GRID are)");
+            c_.fail_plain("dataset type " + upper(d_.dataset) + " is not supported (POLYDATA or UNSTRUCTURED_GRID are)");
     }
 
     /// Consumes the line break after a section header, where binary data begins.
@@ -516,11 +524,11 @@ TriangleSurface parse_legacy_surface(std::string_view bytes, const std::string& 
     return s;
 }
 
-HexGrid parse_legacy_hex_grid(std::string_view bytes, const std::string& name)
+HexGrid parse_legacy_grid(std::string_view bytes, const std::string& name)
 {
     LegacyData d = LegacyParser(bytes, name).parse();
     if (d.dataset != "unstructured_grid")
-        fail(name, "dataset is " + d.dataset + ", an UNSTRUCTURED_GRID of hexahedra is expected");
+        fail(name, "dataset is " + upper(d.dataset) + ", an UNSTRUCTURED_GRID of hexahedra is expected");
     check_common(d, name);
     check_types(d, name);
     if (d.cells.size() == 0)

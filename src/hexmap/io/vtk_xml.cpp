@@ -10,6 +10,7 @@
 #include <vtkDoubleArray.h>
 #include <vtkIdList.h>
 #include <vtkIntArray.h>
+#include <vtkLogger.h>
 #include <vtkNew.h>
 #include <vtkOutputWindow.h>
 #include <vtkPoints.h>
@@ -26,14 +27,7 @@
 namespace hexmap::io::detail {
 namespace {
 
-/// The library never prints: VTK messages not caught by an observer go nowhere.
-void silence_vtk()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { vtkOutputWindow::GetInstance()->SetDisplayMode(vtkOutputWindow::NEVER); });
-}
-
-/// Collects the first error (and warning) a VTK object reports.
+/// Collects the first error (and warning) VTK reports while it is installed.
 class ErrorObserver : public vtkCommand {
 public:
     static ErrorObserver* New() { return new ErrorObserver; }
@@ -55,6 +49,47 @@ public:
     std::string warning;
 };
 
+/// The observer collecting messages of the VTK call running on this thread, if any.
+thread_local ErrorObserver* current_observer = nullptr;
+
+/// Forwards messages VTK sends to its output window (those of helper objects such as the
+/// XML parser) to the current observer.
+class WindowForwarder : public vtkCommand {
+public:
+    static WindowForwarder* New() { return new WindowForwarder; }
+    void Execute(vtkObject* caller, unsigned long event, void* data) override
+    {
+        if (current_observer)
+            current_observer->Execute(caller, event, data);
+    }
+};
+
+/// The library never prints: VTK's output window and logger are silenced once.
+void silence_vtk()
+{
+    static std::once_flag once;
+    std::call_once(once, [] {
+        vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
+        vtkOutputWindow* w = vtkOutputWindow::GetInstance();
+        w->SetDisplayMode(vtkOutputWindow::NEVER);
+        vtkNew<WindowForwarder> forward;
+        w->AddObserver(vtkCommand::ErrorEvent, forward);
+        w->AddObserver(vtkCommand::WarningEvent, forward);
+    });
+}
+
+/// Installs `obs` as the current observer for its lifetime.
+class ScopedObserver {
+public:
+    explicit ScopedObserver(ErrorObserver* obs) : previous_(current_observer) { current_observer = obs; }
+    ~ScopedObserver() { current_observer = previous_; }
+    ScopedObserver(const ScopedObserver&) = delete;
+    ScopedObserver& operator=(const ScopedObserver&) = delete;
+
+private:
+    ErrorObserver* previous_;
+};
+
 template <class Reader>
 void run_reader(Reader* reader, const std::filesystem::path& path, const std::string& name)
 {
@@ -68,7 +103,10 @@ void run_reader(Reader* reader, const std::filesystem::path& path, const std::st
     reader->AddObserver(vtkCommand::ErrorEvent, obs);
     reader->AddObserver(vtkCommand::WarningEvent, obs);
     reader->SetFileName(path.string().c_str());
-    reader->Update();
+    {
+        const ScopedObserver scope(obs);
+        reader->Update();
+    }
     if (!obs->error.empty())
         fail(name, obs->error);
     if (reader->GetErrorCode() != 0)
@@ -240,7 +278,11 @@ void write_vtu_to(const std::filesystem::path& path, const HexGrid& grid, const 
     writer->SetInputData(ug);
     writer->SetFileName(path.string().c_str());
     writer->SetDataModeToBinary();
-    const int ok = writer->Write();
+    int ok = 0;
+    {
+        const ScopedObserver scope(obs);
+        ok = writer->Write();
+    }
     if (!obs->error.empty())
         fail(name, "cannot write: " + obs->error);
     if (ok != 1 || writer->GetErrorCode() != 0)

@@ -1,0 +1,46 @@
+#pragma once
+/// \file meshing.h
+/// \brief Hex meshing of a building-block structure (IA-FEMesh's step): a seeded node grid per
+/// block by transfinite (Gordon-Hall) interpolation, exterior nodes projected onto the bone
+/// surface, interior re-interpolated from the projected boundary, and the nodes that blocks
+/// share created once by topology, never merged by a distance tolerance.
+///
+/// Numbering depends only on the blocks' topology and seeds: the same template with the same
+/// seeds gives the same node and element ids on every subject.
+
+#include <vector>
+
+#include "hexmap/algorithms/spatial.h"
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+
+namespace hexmap {
+
+/// How exterior nodes are put on the surface.
+enum class Projection {
+    closest_point, ///< the closest point of the surface (IA-FEMesh's choice)
+    normal,        ///< along the block face normal, falling back to the closest point
+    none,          ///< leave nodes where transfinite interpolation puts them
+};
+
+/// Options of mesh_blocks.
+struct MeshingOptions {
+    Projection projection = Projection::closest_point;
+};
+
+/// Outcome of mesh_blocks.
+struct MeshingResult {
+    HexMesh mesh;                   ///< elements in block order, then k, j, i inside a block
+    std::vector<char> surface_node; ///< per node: 1 on the exterior of the structure
+    /// Per element: its (i, j, k) position in its block's grid.
+    std::vector<std::array<int, 3>> element_position;
+};
+
+/// Meshes `blocks` with their seeds (`blocks.seeds`, consistent along chords). `surface` may be
+/// null only with Projection::none.
+/// \throw InvalidInput if the seeds are missing or inconsistent (the message names two blocks
+/// of the conflicting chord), or the surface is missing.
+MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surface, const MeshingOptions& options = {},
+                          const ProgressCallback& progress = {});
+
+} // namespace hexmap

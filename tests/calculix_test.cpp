@@ -1,0 +1,249 @@
+// End to end: a hex mesh written by write_abaqus, given a material and an axial load, solved by
+// CalculiX (`ccx`), and its displacements compared with F L / (E A). Skipped when ccx is not on
+// PATH. run_calculix_axial takes any HexMesh, so it serves for mapped bone meshes as well.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "fe_test_util.h"
+#include "hexmap/io/fe_export.h"
+
+namespace hexmap::test {
+
+namespace fs = std::filesystem;
+
+/// An axial load case: nodes at the lowest z fixed in x, y, z; nodes at the highest z sharing a
+/// force along z equally.
+struct CalculixAxialCase {
+    double youngs_modulus = 17000; ///< MPa (cortical bone)
+    double poisson_ratio = 0.3;
+    double total_force_z = -1000; ///< N, sum over the loaded nodes
+    /// Nodes within this distance of the lowest / highest z form the fixed / loaded end, mm;
+    /// <= 0: 1e-6 of the z extent (the end faces of a beam).
+    double end_band = 0;
+    bool reduced_integration = false; ///< C3D8R instead of C3D8
+};
+
+/// What came out of a CalculiX run.
+struct CalculixRun {
+    std::string skipped;                ///< non-empty: why ccx did not run
+    int exit_code = -1;                 ///< of ccx
+    std::string log;                    ///< ccx's standard output and error
+    std::vector<int> fixed, loaded;     ///< 0-based node indices
+    std::map<int, Vec3> displacement;   ///< of the loaded nodes, by 0-based index, mm
+    Vec3 reaction = Vec3::Constant(std::nan("")); ///< total reaction force on the fixed nodes, N
+};
+
+namespace detail {
+
+std::string slurp(const fs::path& p)
+{
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// Appends a node set, 16 ids a line.
+void append_nset(std::string& out, const std::string& name, const std::vector<int>& nodes)
+{
+    out += "*NSET, NSET=" + name + "\n";
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+        out += std::to_string(nodes[i] + 1) + ((i + 1) % 16 == 0 || i + 1 == nodes.size() ? "\n" : ", ");
+}
+
+/// Parses the blocks of a ccx `.dat` file that start with a line containing `header`: each
+/// following line "id v1 v2 v3" until a blank line after the first value line.
+std::vector<std::pair<long long, Vec3>> dat_block(const std::string& dat, const std::string& header)
+{
+    std::vector<std::pair<long long, Vec3>> out;
+    std::stringstream in(dat);
+    std::string line;
+    bool inside = false;
+    while (std::getline(in, line)) {
+        if (line.find(header) != std::string::npos) {
+            inside = true;
+            continue;
+        }
+        if (!inside)
+            continue;
+        std::stringstream fields(line);
+        std::vector<std::string> t;
+        for (std::string s; fields >> s;)
+            t.push_back(s);
+        if (t.empty()) {
+            if (!out.empty())
+                inside = false;
+            continue;
+        }
+        const bool totals = t.size() == 3;
+        if (!totals && t.size() != 4) {
+            inside = false;
+            continue;
+        }
+        const std::size_t o = totals ? 0 : 1;
+        out.emplace_back(totals ? -1 : std::stoll(t[0]),
+                         Vec3(std::stod(t[o]), std::stod(t[o + 1]), std::stod(t[o + 2])));
+    }
+    return out;
+}
+
+} // namespace detail
+
+/// Writes `mesh` to `dir`/axial.inp with write_abaqus, appends an elastic material, fixes the
+/// lowest-z nodes, loads the highest-z nodes, runs `ccx -i axial` in `dir` and reads the loaded
+/// nodes' displacements and the total reaction from axial.dat.
+CalculixRun run_calculix_axial(const HexMesh& mesh, const fs::path& dir, const CalculixAxialCase& c = {})
+{
+    CalculixRun r;
+    int status = 0;
+    if (run_command("command -v ccx 2>/dev/null", status).empty() || status != 0) {
+        r.skipped = "ccx (CalculiX) is not on PATH";
+        return r;
+    }
+    const BoundingBox box = bounding_box(mesh.points);
+    const double band = c.end_band > 0 ? c.end_band : 1e-6 * (box.max.z() - box.min.z());
+    for (std::size_t i = 0; i < mesh.points.size(); ++i) {
+        if (mesh.points[i].z() <= box.min.z() + band)
+            r.fixed.push_back(static_cast<int>(i));
+        if (mesh.points[i].z() >= box.max.z() - band)
+            r.loaded.push_back(static_cast<int>(i));
+    }
+    if (r.fixed.empty() || r.loaded.empty()) {
+        r.skipped = "no node at one end of the mesh";
+        return r;
+    }
+
+    const fs::path inp = dir / "axial.inp";
+    io::FeExportOptions o;
+    o.reduced_integration = c.reduced_integration;
+    io::write_abaqus(inp, mesh, o);
+
+    std::string deck;
+    char num[64];
+    deck += "*MATERIAL, NAME=BONE\n*ELASTIC\n";
+    std::snprintf(num, sizeof num, "%.9g, %.9g\n", c.youngs_modulus, c.poisson_ratio);
+    deck += num;
+    deck += "*SOLID SECTION, ELSET=ALL, MATERIAL=BONE\n";
+    detail::append_nset(deck, "FIXED", r.fixed);
+    detail::append_nset(deck, "LOADED", r.loaded);
+    deck += "*STEP\n*STATIC\n*BOUNDARY\nFIXED, 1, 3\n*CLOAD\n";
+    for (int n : r.loaded) {
+        std::snprintf(num, sizeof num, "%d, 3, %.12g\n", n + 1, c.total_force_z / static_cast<double>(r.loaded.size()));
+        deck += num;
+    }
+    deck += "*NODE PRINT, NSET=LOADED\nU\n*NODE PRINT, NSET=FIXED, TOTALS=ONLY\nRF\n";
+    deck += "*NODE FILE\nU\n*EL FILE\nS\n*END STEP\n";
+    {
+        std::ofstream out(inp, std::ios::app);
+        out << deck;
+    }
+
+    r.log = run_command("cd '" + dir.string() + "' && OMP_NUM_THREADS=1 ccx -i axial 2>&1", status);
+    r.exit_code = status;
+    const std::string dat = detail::slurp(dir / "axial.dat");
+    for (const auto& [id, u] : detail::dat_block(dat, "displacements (vx,vy,vz) for set LOADED"))
+        r.displacement[static_cast<int>(id) - 1] = u;
+    const auto rf = detail::dat_block(dat, "total force (fx,fy,fz) for set FIXED");
+    if (!rf.empty())
+        r.reaction = rf.front().second;
+    return r;
+}
+
+} // namespace hexmap::test
+
+namespace {
+
+namespace fs = std::filesystem;
+using hexmap::Vec3;
+
+class CalculixSlow : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        dir_ = fs::temp_directory_path() /
+               ("hexmap_ccx_test_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    fs::path dir_;
+};
+
+/// A beam standing in for a long bone: 10 x 10 x 60 mm, 4 x 4 x 20 hexes, in two blocks.
+hexmap::HexMesh beam()
+{
+    hexmap::HexMesh m = hexmap::test::make_grid_mesh(4, 4, 20, Vec3(-5, -5, 0), Vec3(5, 5, 60));
+    for (std::size_t e = 0; e < m.elements.size(); ++e)
+        m.block_of.push_back(e < m.elements.size() / 2 ? 0 : 1);
+    return m;
+}
+
+void expect_axial_shortening(const hexmap::HexMesh& m, const fs::path& dir, bool reduced)
+{
+    hexmap::test::CalculixAxialCase c;
+    c.reduced_integration = reduced;
+    const auto r = hexmap::test::run_calculix_axial(m, dir, c);
+    if (!r.skipped.empty())
+        GTEST_SKIP() << r.skipped << ": skipped";
+    ASSERT_EQ(r.exit_code, 0) << r.log;
+    EXPECT_EQ(r.log.find("*ERROR"), std::string::npos) << r.log;
+    ASSERT_EQ(r.loaded.size(), 25u);
+    ASSERT_EQ(r.fixed.size(), 25u);
+    ASSERT_EQ(r.displacement.size(), r.loaded.size()) << hexmap::test::detail::slurp(dir / "axial.dat");
+
+    const double length = 60, area = 100;
+    const double expected = std::abs(c.total_force_z) * length / (c.youngs_modulus * area);
+    double mean = 0, lo = 0, hi = -1e300;
+    lo = 1e300;
+    for (const auto& [n, u] : r.displacement) {
+        EXPECT_LT(u.z(), 0.0) << "node " << n + 1;
+        mean += u.z();
+        lo = std::min(lo, u.z());
+        hi = std::max(hi, u.z());
+    }
+    mean /= static_cast<double>(r.displacement.size());
+    std::cout << "[ CCX      ] " << (reduced ? "C3D8R" : "C3D8") << ": loaded end u_z mean " << mean << " mm (min "
+              << lo << ", max " << hi << "), F L/(E A) = " << expected << " mm, ratio " << -mean / expected
+              << "; reaction " << r.reaction.transpose() << " N\n";
+    EXPECT_GT(-mean, expected / 2);
+    EXPECT_LT(-mean, expected * 2);
+    // The fixed end carries the load back.
+    EXPECT_NEAR(r.reaction.z(), -c.total_force_z, 1e-6 * std::abs(c.total_force_z));
+    EXPECT_NEAR(r.reaction.x(), 0.0, 1e-6 * std::abs(c.total_force_z));
+}
+
+TEST_F(CalculixSlow, BeamShortensByFLOverEA)
+{
+    expect_axial_shortening(beam(), dir_, false);
+}
+
+TEST_F(CalculixSlow, BeamShortensByFLOverEAReducedIntegration)
+{
+    expect_axial_shortening(beam(), dir_, true);
+}
+
+TEST_F(CalculixSlow, InvertedElementsAreRejectedByCalculix)
+{
+    // The run above passes only if the exported node order is the one CalculiX expects: a
+    // mirrored mesh (every element inside out) must fail.
+    hexmap::HexMesh m = beam();
+    for (Vec3& q : m.points)
+        q.x() = -q.x();
+    const auto r = hexmap::test::run_calculix_axial(m, dir_);
+    if (!r.skipped.empty())
+        GTEST_SKIP() << r.skipped << ": skipped";
+    const bool failed = r.exit_code != 0 || r.log.find("*ERROR") != std::string::npos;
+    EXPECT_TRUE(failed) << r.log;
+    EXPECT_TRUE(r.displacement.empty());
+}
+
+} // namespace
