@@ -28,6 +28,7 @@ include(cmake/HexmapWarnings.cmake)
 add_library(hexmap
   src/hexmap/core/surface.cpp
   src/hexmap/io/atomic_file.cpp
+  src/hexmap/io/mesh_io.cpp
   src/hexmap/io/io.cpp
   src/hexmap/io/stl.cpp
   src/hexmap/io/obj.cpp
@@ -52,6 +53,7 @@ add_library(hexmap
   src/hexmap/algorithms/seeding.cpp
   src/hexmap/algorithms/block_templates.cpp
   src/hexmap/algorithms/meshing.cpp
+  src/hexmap/algorithms/fidelity.cpp
   # HEXMAP_ALGORITHM_SOURCES
 )
 add_library(hexmap::hexmap ALIAS hexmap)

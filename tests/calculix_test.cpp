@@ -31,6 +31,8 @@ struct CalculixAxialCase {
     /// <= 0: 1e-6 of the z extent (the end faces of a beam).
     double end_band = 0;
     bool reduced_integration = false; ///< C3D8R instead of C3D8
+    /// Pressure on the exported `*SURFACE` OUTER (every boundary face), MPa; 0: none.
+    double outer_pressure = 0;
 };
 
 /// What came out of a CalculiX run.
@@ -134,9 +136,17 @@ CalculixRun run_calculix_axial(const HexMesh& mesh, const fs::path& dir, const C
     deck += "*SOLID SECTION, ELSET=ALL, MATERIAL=BONE\n";
     detail::append_nset(deck, "FIXED", r.fixed);
     detail::append_nset(deck, "LOADED", r.loaded);
-    deck += "*STEP\n*STATIC\n*BOUNDARY\nFIXED, 1, 3\n*CLOAD\n";
-    for (int n : r.loaded) {
-        std::snprintf(num, sizeof num, "%d, 3, %.12g\n", n + 1, c.total_force_z / static_cast<double>(r.loaded.size()));
+    deck += "*STEP\n*STATIC\n*BOUNDARY\nFIXED, 1, 3\n";
+    if (c.total_force_z != 0) {
+        deck += "*CLOAD\n";
+        for (int n : r.loaded) {
+            std::snprintf(num, sizeof num, "%d, 3, %.12g\n", n + 1,
+                          c.total_force_z / static_cast<double>(r.loaded.size()));
+            deck += num;
+        }
+    }
+    if (c.outer_pressure != 0) {
+        std::snprintf(num, sizeof num, "*DSLOAD\nOUTER, P, %.12g\n", c.outer_pressure);
         deck += num;
     }
     deck += "*NODE PRINT, NSET=LOADED\nU\n*NODE PRINT, NSET=FIXED, TOTALS=ONLY\nRF\n";
@@ -231,6 +241,39 @@ TEST_F(CalculixSlow, BeamShortensByFLOverEAReducedIntegration)
     expect_axial_shortening(beam(), dir_, true);
 }
 
+TEST_F(CalculixSlow, PressureOnOuterSurfaceCompressesTheBeam)
+{
+    // Checks the exported face labels inside CalculiX: a pressure p on every face of *SURFACE
+    // OUTER is a hydrostatic load, so the beam shortens by about p (1 - 2 nu) L / E (exactly so
+    // without the fixed end's lateral restraint). CalculiX reports as reaction the internal force
+    // at the fixed nodes, which balances the pressure on the other end: (0, 0, p A).
+    hexmap::test::CalculixAxialCase c;
+    c.total_force_z = 0;
+    c.outer_pressure = 10;
+    const auto r = hexmap::test::run_calculix_axial(beam(), dir_, c);
+    if (!r.skipped.empty())
+        GTEST_SKIP() << r.skipped << ": skipped";
+    ASSERT_EQ(r.exit_code, 0) << r.log;
+    EXPECT_EQ(r.log.find("*ERROR"), std::string::npos) << r.log;
+    ASSERT_EQ(r.displacement.size(), r.loaded.size());
+    const double expected = c.outer_pressure * (1 - 2 * c.poisson_ratio) * 60 / c.youngs_modulus;
+    double mean = 0;
+    for (const auto& [n, u] : r.displacement) {
+        EXPECT_LT(u.z(), 0.0) << "node " << n + 1;
+        mean += u.z();
+    }
+    mean /= static_cast<double>(r.displacement.size());
+    std::cout << "[ CCX      ] pressure " << c.outer_pressure << " MPa on OUTER: loaded end u_z mean " << mean
+              << " mm, p (1 - 2 nu) L / E = " << expected << " mm, ratio " << -mean / expected << "; reaction "
+              << r.reaction.transpose() << " N\n";
+    EXPECT_GT(-mean, expected / 2);
+    EXPECT_LT(-mean, expected * 2);
+    const double end_force = c.outer_pressure * 100; // N, on the 10 x 10 mm end face
+    EXPECT_NEAR(r.reaction.z(), end_force, 1e-6 * end_force);
+    EXPECT_NEAR(r.reaction.x(), 0.0, 1e-6 * end_force);
+    EXPECT_NEAR(r.reaction.y(), 0.0, 1e-6 * end_force);
+}
+
 TEST_F(CalculixSlow, InvertedElementsAreRejectedByCalculix)
 {
     // The run above passes only if the exported node order is the one CalculiX expects: a
@@ -243,6 +286,11 @@ TEST_F(CalculixSlow, InvertedElementsAreRejectedByCalculix)
         GTEST_SKIP() << r.skipped << ": skipped";
     const bool failed = r.exit_code != 0 || r.log.find("*ERROR") != std::string::npos;
     EXPECT_TRUE(failed) << r.log;
+    EXPECT_NE(r.log.find("jacobian"), std::string::npos) << r.log;
+    const auto at = r.log.find("*ERROR");
+    if (at != std::string::npos)
+        std::cout << "[ CCX      ] mirrored mesh, exit " << r.exit_code << ": "
+                  << r.log.substr(at, r.log.find('\n', at) - at) << "\n";
     EXPECT_TRUE(r.displacement.empty());
 }
 

@@ -224,12 +224,12 @@ std::vector<long long> id_list(const std::string& s)
 FebFile parse_feb(const std::string& text)
 {
     FebFile f;
-    const std::regex node(R"(<node id="(\d+)">([^<]*)</node>)");
-    const std::regex elem(R"(<elem id="(\d+)">([^<]*)</elem>)");
-    const std::regex quad(R"(<quad4 id="(\d+)">([^<]*)</quad4>)");
-    const std::regex elset(R"(<ElementSet name="([^"]*)">([^<]*)</ElementSet>)");
-    const std::regex nodeset(R"(<NodeSet name="surface">([^<]*)</NodeSet>)");
-    const std::regex elements(R"(<Elements [^>]*>)"), nodes(R"(<Nodes [^>]*>)"), surface(R"(<Surface [^>]*>)");
+    const std::regex node(R"re(<node id="(\d+)">([^<]*)</node>)re");
+    const std::regex elem(R"re(<elem id="(\d+)">([^<]*)</elem>)re");
+    const std::regex quad(R"re(<quad4 id="(\d+)">([^<]*)</quad4>)re");
+    const std::regex elset(R"re(<ElementSet name="([^"]*)">([^<]*)</ElementSet>)re");
+    const std::regex nodeset(R"re(<NodeSet name="surface">([^<]*)</NodeSet>)re");
+    const std::regex elements(R"re(<Elements [^>]*>)re"), nodes(R"re(<Nodes [^>]*>)re"), surface(R"re(<Surface [^>]*>)re");
     std::smatch m;
     for (const std::string& line : lines_of(text)) {
         if (std::regex_search(line, m, node)) {
@@ -386,7 +386,9 @@ TEST_F(FeExport, AbaqusFaceLabelsMatchTheC3D8NodeSets)
         std::set<int> ours, theirs;
         for (int k : hexmap::hex::faces[static_cast<std::size_t>(f)])
             ours.insert(k + 1);
-        for (int k : abaqus_face_nodes.at("S" + std::to_string(label)))
+        std::string key = "S";
+        key += std::to_string(label);
+        for (int k : abaqus_face_nodes.at(key))
             theirs.insert(k);
         EXPECT_EQ(ours, theirs) << "face " << f;
     }
@@ -489,8 +491,9 @@ TEST_F(FeExport, AbaqusCoordinatesFitCalculixFields)
         EXPECT_LE(std::abs(back - v), 1e-12 * std::abs(v)) << s;
         std::string shortest;
         hexmap::io::fe_detail::append_real(shortest, v);
-        if (shortest.size() <= 20)
+        if (shortest.size() <= 20) {
             EXPECT_EQ(s, shortest);
+        }
         EXPECT_EQ(std::strtod(shortest.c_str(), nullptr), v) << shortest;
     }
 }
@@ -639,8 +642,11 @@ TEST_F(FeExport, MeshioReadsAbaqusAndGmshWithTheSameCounts)
                 p.string() + "' 2>&1",
             status);
         EXPECT_EQ(status, 0) << out;
-        EXPECT_EQ(out, "36 12 hexahedron\n") << name;
-        std::cout << "[ MESHIO   ] " << name << ": " << out;
+        // meshio may print notes before the result: compare the last line.
+        const auto lines = lines_of(out);
+        const std::string last = lines.empty() ? std::string() : lines.back();
+        EXPECT_EQ(last, "36 12 hexahedron") << name << ": " << out;
+        std::cout << "[ MESHIO   ] " << name << ": " << last << "\n";
     }
 }
 

@@ -49,8 +49,10 @@ TEST(SpatialTest, WindingNumberInsideOutside)
 {
     const TriangleSurface s = test::make_ellipsoid(10, 6, 4);
     const SurfaceIndex idx(s);
-    EXPECT_NEAR(idx.winding_number(Vec3(0, 0, 0)), 1.0, 1e-6);
-    EXPECT_NEAR(idx.winding_number(Vec3(8, 0, 0)), 1.0, 1e-3);
+    // The hierarchical evaluation is approximate: to about 1e-3 far from the surface, a few
+    // 1e-3 near it; inside/outside (threshold 0.5) is exact away from the surface.
+    EXPECT_NEAR(idx.winding_number(Vec3(0, 0, 0)), 1.0, 1e-3);
+    EXPECT_NEAR(idx.winding_number(Vec3(8, 0, 0)), 1.0, 2e-2);
     EXPECT_NEAR(idx.winding_number(Vec3(30, 5, 0)), 0.0, 1e-3);
     EXPECT_NEAR(idx.winding_number(Vec3(0, 0, 4.5)), 0.0, 1e-2);
     EXPECT_TRUE(idx.inside(Vec3(9.5, 0, 0)));

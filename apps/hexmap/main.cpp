@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/seeding.h"
@@ -224,6 +225,45 @@ int run_map(const MapArgs& a, const Console& con)
     return ok;
 }
 
+// ------------------------------------------------------------------ blocks
+
+struct BlocksArgs {
+    fs::path surface, output;
+    std::string kind = "ogrid";
+    int slabs = 8;
+    double element_size = 0;
+    bool force = false;
+};
+
+int run_blocks(const BlocksArgs& a, const Console& con)
+{
+    refuse_overwrite(a.output, a.force);
+    con(hexmap::MessageKind::stage, "read");
+    const hexmap::TriangleSurface s = load_surface(a.surface, con, nullptr);
+    con(hexmap::MessageKind::stage, "blocks");
+    hexmap::BlockStructure raw;
+    if (a.kind == "box") {
+        raw = hexmap::make_box_block(s, a.element_size);
+    } else {
+        hexmap::OgridOptions o;
+        o.slabs = a.slabs;
+        o.element_size = a.element_size;
+        raw = hexmap::make_ogrid_blocks(s, o);
+    }
+    // Fit the raw structure to its own bone: it is then a template like a hand-made one.
+    hexmap::MapOptions mo;
+    mo.register_first = false;
+    const hexmap::MapResult r = hexmap::map_blocks(raw, s, nullptr, mo, std::cref(con));
+    con(hexmap::MessageKind::stage, "write");
+    hexmap::io::write_blocks(a.output, r.blocks);
+    if (!con.quiet)
+        std::printf("template      %zu blocks (%s), %lld elements from its seeds, min scaled Jacobian %.3f, %zu inverted\n"
+                    "wrote         %s\n",
+                    r.blocks.blocks.size(), a.kind.c_str(), hexmap::element_count(r.blocks.seeds), r.min_scaled_jacobian,
+                    r.inverted_blocks.size(), a.output.string().c_str());
+    return r.inverted_blocks.empty() ? ok : goal_missed;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -254,6 +294,16 @@ int main(int argc, char** argv)
     map->add_option("--report", ma.report, "JSON report of every figure");
     map->add_flag("-f,--force", ma.force, "overwrite existing output files");
 
+    BlocksArgs ba;
+    CLI::App* blk = app.add_subcommand("blocks", "make a building-block template for a bone that has none");
+    blk->add_option("surface", ba.surface, "bone surface (.stl .obj .ply .vtk .vtp), mm")->required()->check(CLI::ExistingFile);
+    blk->add_option("--kind", ba.kind, "box: one block; ogrid: slabs along the long axis, each a centre block and four around")
+        ->check(CLI::IsMember({"box", "ogrid"}))->capture_default_str();
+    blk->add_option("--slabs", ba.slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
+    blk->add_option("--element-size", ba.element_size, "element size in mm for the seeds (default: diagonal/60, box diagonal/30)");
+    blk->add_option("-o,--output", ba.output, "template (.vtk legacy 4.2 or .vtu)")->required();
+    blk->add_flag("-f,--force", ba.force, "overwrite an existing output file");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -263,6 +313,8 @@ int main(int argc, char** argv)
     try {
         if (*map)
             return run_map(ma, con);
+        if (*blk)
+            return run_blocks(ba, con);
     } catch (const hexmap::IoError& e) {
         std::cerr << "hexmap: error: " << e.what() << '\n';
         return io_error;

@@ -68,4 +68,22 @@ BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOpti
     return b;
 }
 
+BlockStructure make_box_block(const TriangleSurface& surface, double element_size)
+{
+    if (surface.points.size() < 4)
+        throw InvalidInput("a box template needs a surface");
+    const PrincipalFrame f = principal_frame(surface.points);
+    BoundingBox box;
+    for (const Vec3& p : surface.points)
+        box.extend(f.axes.transpose() * (p - f.centroid));
+    BlockStructure b;
+    for (const auto& c : hex::corner_rst) {
+        const Vec3 q(c[0] ? box.max.x() : box.min.x(), c[1] ? box.max.y() : box.min.y(), c[2] ? box.max.z() : box.min.z());
+        b.points.push_back(f.centroid + f.axes * q);
+    }
+    b.blocks.push_back({0, 1, 2, 3, 4, 5, 6, 7});
+    b.seeds = seeds_from_element_size(b, element_size > 0 ? element_size : bounding_box(surface).diagonal() / 30.0);
+    return b;
+}
+
 } // namespace hexmap

@@ -21,4 +21,9 @@ struct OgridOptions {
 /// \throw InvalidInput for options out of range or an empty surface.
 BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOptions& options = {});
 
+/// IA-FEMesh's automatic block: one block on the bounding box of the surface in its principal
+/// frame, seeded for `element_size` mm (0: the bounding-box diagonal / 30).
+/// \throw InvalidInput for an empty surface.
+BlockStructure make_box_block(const TriangleSurface& surface, double element_size = 0);
+
 } // namespace hexmap

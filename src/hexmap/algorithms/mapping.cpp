@@ -71,11 +71,15 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
     const SurfaceIndex target_index(target);
     r.target_diagonal = target_index.diagonal();
 
-    clock.start("registration");
     r.surface_to_surface = template_surface != nullptr;
-    const std::vector<Vec3> source =
-        template_surface ? template_surface->points : sample_exterior_faces(blocks, topo, options.face_samples);
-    r.registration = register_points(source, target.points, options.registration, progress);
+    if (options.register_first) {
+        clock.start("registration");
+        const std::vector<Vec3> source =
+            template_surface ? template_surface->points : sample_exterior_faces(blocks, topo, options.face_samples);
+        r.registration = register_points(source, target.points, options.registration, progress);
+    } else {
+        r.registration.converged = true;
+    }
     std::vector<Vec3> pts(blocks.points.size());
     for (int i = 0; i < np; ++i)
         pts[i] = r.registration.transform.apply(blocks.points[i]);

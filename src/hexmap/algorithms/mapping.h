@@ -19,6 +19,7 @@ namespace hexmap {
 
 /// Options of map_blocks.
 struct MapOptions {
+    bool register_first = true; ///< false: the blocks are already in the target's frame
     RegistrationOptions registration;
     bool enclose = true; ///< run the enclose step
     EncloseOptions enclose_options;

@@ -5,9 +5,11 @@
 
 #include <Eigen/Dense>
 #include <Eigen/SVD>
+#include <tbb/parallel_for.h>
 
 #include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/errors.h"
+#include "hexmap/core/tolerances.h"
 
 namespace hexmap {
 
@@ -113,6 +115,8 @@ public:
     Icp(const std::vector<Vec3>& src, const std::vector<Vec3>& tgt, const RegistrationOptions& o)
         : src_(src), tgt_(tgt), tgt_index_(tgt), opt_(o)
     {
+        const double diag = bounding_box(tgt).diagonal();
+        negligible_cost_ = std::pow(tolerance::icp_negligible_residual * diag, 2);
     }
 
     // Two-way correspondences under transform t; returns untrimmed RMS both ways.
@@ -123,19 +127,22 @@ public:
             moved[i] = t.apply(src_[i]);
         const PointIndex moved_index(moved);
         std::vector<Pair> fwd(src_.size()), bwd(tgt_.size());
-        double sf = 0, sb = 0;
-        for (size_t i = 0; i < src_.size(); ++i) {
+        tbb::parallel_for(size_t(0), src_.size(), [&](size_t i) {
             double d2 = 0;
             const int j = tgt_index_.nearest(moved[i], &d2);
             fwd[i] = {src_[i], tgt_[j], d2};
-            sf += d2;
-        }
-        for (size_t j = 0; j < tgt_.size(); ++j) {
+        });
+        tbb::parallel_for(size_t(0), tgt_.size(), [&](size_t j) {
             double d2 = 0;
             const int i = moved_index.nearest(tgt_[j], &d2);
             bwd[j] = {src_[i], tgt_[j], d2};
-            sb += d2;
-        }
+        });
+        // Sums in a fixed order keep the result independent of the thread count.
+        double sf = 0, sb = 0;
+        for (const Pair& p : fwd)
+            sf += p.d2;
+        for (const Pair& p : bwd)
+            sb += p.d2;
         rms_f = std::sqrt(sf / static_cast<double>(src_.size()));
         rms_b = std::sqrt(sb / static_cast<double>(tgt_.size()));
         out.clear();
@@ -171,7 +178,9 @@ public:
             pairs(t, pr, rf, rb, true);
             const double cost = rf * rf + rb * rb;
             s.iterations = it + 1;
-            if (std::abs(prev - cost) <= opt_.relative_tolerance * std::max(cost, 1e-300)) {
+            // Converged when the residual stops changing, or is negligible for the model size
+            // (an exact match makes every relative change large).
+            if (std::abs(prev - cost) <= opt_.relative_tolerance * cost || cost <= negligible_cost_) {
                 s.converged = true;
                 break;
             }
@@ -187,6 +196,7 @@ private:
     std::vector<Vec3> src_, tgt_;
     PointIndex tgt_index_;
     RegistrationOptions opt_;
+    double negligible_cost_ = 0;
 };
 
 double cbrt_det(const Mat3& m) { return std::cbrt(std::abs(m.determinant())); }
@@ -205,6 +215,9 @@ RegistrationResult register_points(const std::vector<Vec3>& source, const std::v
         throw InvalidInput("registration: a point set is degenerate (all points on a line)");
 
     const Icp icp(src, tgt, options);
+    RegistrationOptions coarse_options = options;
+    coarse_options.max_points = options.hypothesis_points;
+    const Icp coarse(strided(src, options.hypothesis_points), strided(tgt, options.hypothesis_points), coarse_options);
     const bool scaled = options.mode != RegistrationMode::rigid;
     const RegistrationMode first_mode = scaled ? RegistrationMode::similarity : RegistrationMode::rigid;
     RegistrationResult res;
@@ -228,7 +241,7 @@ RegistrationResult register_points(const std::vector<Vec3>& source, const std::v
                     R = ft.axes * d.asDiagonal() * As.transpose();
                 }
                 AffineTransform t{s * R, ft.centroid - s * R * fs.centroid};
-                const auto st = icp.run(t, first_mode, options.hypothesis_iterations, s);
+                const auto st = coarse.run(t, first_mode, options.hypothesis_iterations, s);
                 const double score = st.rms_f * st.rms_f + st.rms_b * st.rms_b;
                 ++res.hypotheses_tried;
                 if (score < best) {

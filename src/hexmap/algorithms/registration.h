@@ -28,12 +28,13 @@ enum class RegistrationMode {
 struct RegistrationOptions {
     RegistrationMode mode = RegistrationMode::similarity;
     int max_iterations = 100;          ///< per stage
-    double relative_tolerance = 1e-7;  ///< stop when the two-way RMS changes by less than this fraction
+    double relative_tolerance = 1e-5;  ///< stop when the two-way mean squared residual changes by less than this fraction
     double trim_fraction = 0.1;        ///< fraction of the worst pairs dropped in each direction [0, 0.5)
-    int max_points = 4000;             ///< points used from each set (evenly strided); <= 0 for all
+    int max_points = 2000;             ///< points used from each set (evenly strided); <= 0 for all
     bool initial_alignment = true;     ///< try principal-axis hypotheses; false starts from `initial`
     AffineTransform initial;           ///< start when initial_alignment is false
     int hypothesis_iterations = 15;    ///< ICP iterations spent on each hypothesis
+    int hypothesis_points = 1000;      ///< points used from each set while trying hypotheses
     /// Affine only: singular values of the linear part stay within [s / band, s * band] of the
     /// similarity scale s.
     double affine_band = 2.0;

@@ -169,6 +169,10 @@ struct Node {
 };
 
 constexpr int leaf_size = 8;
+// Distance, in cluster radii, beyond which a cluster of triangles is replaced by its dipole in
+// the winding number (Barill et al. 2018 use 2 with second-order terms; with the first-order
+// dipole alone 3 keeps the error below about 1e-3 on smooth closed surfaces).
+constexpr double winding_beta = 3.0;
 
 } // namespace
 
@@ -226,7 +230,7 @@ struct SurfaceIndex::Impl {
         const Node& n = nodes[node];
         const Vec3 r = n.center - q;
         const double dist = r.norm();
-        if (dist > 2.0 * n.radius) // beta = 2: the cluster is far enough for its dipole
+        if (dist > winding_beta * n.radius) // far enough for the cluster to act as its dipole
             return r.dot(n.area_vector) / (dist * dist * dist);
         if (n.left < 0) {
             double w = 0;

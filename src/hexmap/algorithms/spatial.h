@@ -68,7 +68,7 @@ public:
 
     /// Generalised winding number of the surface at `q`: about 1 inside, 0 outside a closed
     /// outward-oriented surface, smoothly in between near holes. Far clusters of triangles are
-    /// replaced by their dipole (accuracy parameter beta = 2).
+    /// replaced by their dipole (accuracy parameter beta = 3).
     [[nodiscard]] double winding_number(const Vec3& q) const;
 
     /// True when winding_number(q) > 0.5.

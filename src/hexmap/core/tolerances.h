@@ -9,8 +9,8 @@ namespace hexmap::tolerance {
 inline constexpr double degenerate_triangle_area = 1e-14;
 /// Points closer than this fraction of the diagonal count as coincident.
 inline constexpr double coincident_points = 1e-9;
-/// Relative change of the ICP residual below which ICP has converged.
-inline constexpr double icp_relative_change = 1e-7;
+/// An ICP residual (RMS, both ways) below this fraction of the diagonal counts as an exact fit.
+inline constexpr double icp_negligible_residual = 1e-9;
 /// A block is "inverted" when a corner's scaled Jacobian is at or below this value.
 inline constexpr double inverted_scaled_jacobian = 0.0;
 /// Offset beyond the surface, as a fraction of the diagonal, that enclosed faces are pushed to.

@@ -7,7 +7,6 @@
 #include <fstream>
 #include <limits>
 #include <system_error>
-#include <tuple>
 
 #include "hexmap/core/errors.h"
 #include "hexmap/io/fe_export_detail.h"
@@ -98,17 +97,10 @@ void append_real(std::string& out, double v)
 void append_real_within(std::string& out, double v, int width)
 {
     char buf[40];
-    auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
-    if (ec == std::errc() && p - buf <= width) {
-        out.append(buf, p);
-        return;
-    }
-    for (int digits = 16; digits >= 0; --digits) {
-        std::tie(p, ec) = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific, digits);
-        if (ec == std::errc() && p - buf <= width)
-            break;
-    }
-    out.append(buf, ec == std::errc() ? p : buf);
+    std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+    for (int digits = 16; digits >= 0 && (r.ec != std::errc() || r.ptr - buf > width); --digits)
+        r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific, digits);
+    out.append(buf, r.ec == std::errc() ? r.ptr : buf);
 }
 
 void write_text(const std::filesystem::path& path, std::string_view text, const std::string& name)

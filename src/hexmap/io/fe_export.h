@@ -36,7 +36,8 @@ struct FeExportOptions {
 /// (the surface nodes) and `*SURFACE, TYPE=ELEMENT, NAME=OUTER` (the boundary faces with their
 /// labels S1..S6). No material or step: append them to the file. Data lines hold at most 16
 /// entries and 132 characters; a coordinate is written in at most 20 characters (CalculiX reads
-/// no more), with 17 significant digits where they fit and never fewer than 15.
+/// no more): its shortest exact form when that fits (any mm coordinate from 0.1 to 1e5 in
+/// magnitude), else 14 or more significant digits (12 beyond 1e+-99).
 /// \throw IoError if the mesh or options are unusable (bad index, non-finite coordinate, wrong
 /// array sizes, negative block id, no element) or the file cannot be written.
 void write_abaqus(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options = {});

@@ -189,8 +189,9 @@ private:
                 c_.fail_plain(std::string("truncated: ") + what + " needs " + std::to_string(count) +
                               " values, the file cannot hold them");
             v.resize(static_cast<std::size_t>(count));
+            const std::string item = std::string(what) + " value";
             for (double& x : v)
-                x = c_.number(what);
+                x = c_.number(item.c_str());
         } else if (k == Kind::bit) {
             const auto n = static_cast<std::size_t>(count);
             const std::string_view b = c_.bytes((n + 7) / 8, what);

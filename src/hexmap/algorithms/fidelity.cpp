@@ -1,0 +1,62 @@
+#include "hexmap/algorithms/fidelity.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/enclose.h"
+#include "hexmap/core/errors.h"
+
+namespace hexmap {
+
+DistanceStats distance_stats(std::vector<double> d)
+{
+    DistanceStats s;
+    s.samples = static_cast<int>(d.size());
+    if (d.empty())
+        return s;
+    std::sort(d.begin(), d.end());
+    double sum = 0;
+    for (double x : d)
+        sum += x;
+    s.mean = sum / static_cast<double>(d.size());
+    s.max = d.back();
+    s.p95 = d[std::min(d.size() - 1, static_cast<size_t>(std::ceil(0.95 * static_cast<double>(d.size()))) - 1)];
+    return s;
+}
+
+SurfaceFidelity surface_fidelity(const HexMesh& mesh, const SurfaceIndex& surface)
+{
+    if (mesh.elements.empty())
+        throw InvalidInput("surface fidelity of an empty mesh");
+    SurfaceFidelity f;
+    const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
+    const TriangleSurface boundary = exterior_surface(mesh.points, topo);
+    const SurfaceIndex bidx(boundary);
+
+    std::vector<double> d1(topo.exterior_vertices.size());
+    tbb::parallel_for(size_t(0), d1.size(), [&](size_t i) {
+        d1[i] = surface.closest_point(mesh.points[topo.exterior_vertices[i]]).distance;
+    });
+    const auto& sp = surface.surface().points;
+    std::vector<char> used(sp.size(), 0);
+    for (const Tri& t : surface.surface().triangles)
+        for (int v : t)
+            used[v] = 1;
+    std::vector<double> d2(sp.size(), -1);
+    tbb::parallel_for(size_t(0), sp.size(), [&](size_t i) {
+        if (used[i])
+            d2[i] = bidx.closest_point(sp[i]).distance;
+    });
+    d2.erase(std::remove(d2.begin(), d2.end(), -1.0), d2.end());
+    f.mesh_to_surface = distance_stats(std::move(d1));
+    f.surface_to_mesh = distance_stats(std::move(d2));
+    f.mesh_volume = signed_volume(boundary);
+    f.surface_volume = signed_volume(surface.surface());
+    f.volume_ratio = f.surface_volume != 0 ? f.mesh_volume / f.surface_volume : 0;
+    return f;
+}
+
+} // namespace hexmap

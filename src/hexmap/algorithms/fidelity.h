@@ -1,0 +1,34 @@
+#pragma once
+/// \file fidelity.h
+/// \brief How well a hex mesh's boundary matches a bone surface: distances both ways and volume.
+
+#include "hexmap/algorithms/spatial.h"
+#include "hexmap/core/blocks.h"
+
+namespace hexmap {
+
+/// Distance statistics, mm.
+struct DistanceStats {
+    double mean = 0;
+    double p95 = 0; ///< 95th percentile
+    double max = 0;
+    int samples = 0;
+};
+
+/// Surface fidelity of a mesh.
+struct SurfaceFidelity {
+    DistanceStats mesh_to_surface; ///< boundary nodes of the mesh to the surface
+    DistanceStats surface_to_mesh; ///< surface points to the mesh boundary (catches parts the mesh misses)
+    double mesh_volume = 0;        ///< mm^3, enclosed by the mesh boundary
+    double surface_volume = 0;     ///< mm^3, enclosed by the surface
+    double volume_ratio = 0;       ///< mesh_volume / surface_volume
+};
+
+/// Measures `mesh` against `surface`.
+/// \throw InvalidInput for an empty mesh.
+SurfaceFidelity surface_fidelity(const HexMesh& mesh, const SurfaceIndex& surface);
+
+/// Statistics of a set of distances (mm).
+DistanceStats distance_stats(std::vector<double> d);
+
+} // namespace hexmap
