@@ -26,9 +26,10 @@ include(cmake/HexmapWarnings.cmake)
 
 # ---------------------------------------------------------------- library
 add_library(hexmap
+  # core
   src/hexmap/core/surface.cpp
+  # io: one format per file
   src/hexmap/io/atomic_file.cpp
-  src/hexmap/io/mesh_io.cpp
   src/hexmap/io/io.cpp
   src/hexmap/io/stl.cpp
   src/hexmap/io/obj.cpp
@@ -39,8 +40,8 @@ add_library(hexmap
   src/hexmap/io/abaqus.cpp
   src/hexmap/io/febio.cpp
   src/hexmap/io/gmsh.cpp
-  # HEXMAP_IO_SOURCES
-  src/hexmap/algorithms/quality.cpp
+  src/hexmap/io/mesh_io.cpp
+  # algorithms: one per file
   src/hexmap/algorithms/spatial.cpp
   src/hexmap/algorithms/surface_check.cpp
   src/hexmap/algorithms/block_topology.cpp
@@ -53,8 +54,9 @@ add_library(hexmap
   src/hexmap/algorithms/seeding.cpp
   src/hexmap/algorithms/block_templates.cpp
   src/hexmap/algorithms/meshing.cpp
+  src/hexmap/algorithms/quality.cpp
   src/hexmap/algorithms/fidelity.cpp
-  # HEXMAP_ALGORITHM_SOURCES
+  src/hexmap/algorithms/improvement.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)
 target_compile_features(hexmap PUBLIC cxx_std_20)
@@ -69,7 +71,12 @@ hexmap_set_warnings(hexmap)
 configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hexmap/version.h @ONLY)
 
 # ---------------------------------------------------------------- command-line tool
-add_executable(hexmap_cli apps/hexmap/main.cpp)
+add_executable(hexmap_cli
+  apps/hexmap/main.cpp
+  apps/hexmap/cli.cpp
+  apps/hexmap/cmd_map.cpp
+  apps/hexmap/cmd_mesh.cpp
+  apps/hexmap/cmd_blocks.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap CLI11::CLI11 nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_cli)

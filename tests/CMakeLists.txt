@@ -4,15 +4,16 @@ include(GoogleTest)
 # Fast tests: run by `make test`.
 add_executable(hexmap_tests
   test_main.cpp
-  quality_test.cpp
   io_test.cpp
   spatial_test.cpp
   thin_plate_spline_test.cpp
   registration_test.cpp
   mapping_test.cpp
+  meshing_test.cpp
+  quality_test.cpp
+  improvement_test.cpp
   fe_export_test.cpp
   calculix_test.cpp
-  # HEXMAP_TEST_SOURCES
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel)

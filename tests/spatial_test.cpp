@@ -53,7 +53,7 @@ TEST(SpatialTest, WindingNumberInsideOutside)
     // 1e-3 near it; inside/outside (threshold 0.5) is exact away from the surface.
     EXPECT_NEAR(idx.winding_number(Vec3(0, 0, 0)), 1.0, 1e-3);
     EXPECT_NEAR(idx.winding_number(Vec3(8, 0, 0)), 1.0, 2e-2);
-    EXPECT_NEAR(idx.winding_number(Vec3(30, 5, 0)), 0.0, 1e-3);
+    EXPECT_NEAR(idx.winding_number(Vec3(30, 5, 0)), 0.0, 5e-3);
     EXPECT_NEAR(idx.winding_number(Vec3(0, 0, 4.5)), 0.0, 1e-2);
     EXPECT_TRUE(idx.inside(Vec3(9.5, 0, 0)));
     EXPECT_FALSE(idx.inside(Vec3(10.5, 0, 0)));

@@ -29,6 +29,21 @@ std::array<double, 9> sample_qualities(const hex::Corners& c)
     return q;
 }
 
+// Determinants at the 9 sample points (mm^3; the centre one of the summed edge vectors).
+std::array<double, 9> sample_determinants(const hex::Corners& c)
+{
+    std::array<double, 9> a{};
+    for (int k = 0; k < 8; ++k) {
+        const auto& nb = hex::corner_neighbors[k];
+        a[k] = (c[nb[0]] - c[k]).dot((c[nb[1]] - c[k]).cross(c[nb[2]] - c[k]));
+    }
+    const Vec3 x1 = (c[1] - c[0]) + (c[2] - c[3]) + (c[5] - c[4]) + (c[6] - c[7]);
+    const Vec3 x2 = (c[3] - c[0]) + (c[2] - c[1]) + (c[7] - c[4]) + (c[6] - c[5]);
+    const Vec3 x3 = (c[4] - c[0]) + (c[5] - c[1]) + (c[6] - c[2]) + (c[7] - c[3]);
+    a[8] = x1.dot(x2.cross(x3));
+    return a;
+}
+
 class Optimizer {
 public:
     Optimizer(std::vector<Vec3>& p, const std::vector<Hex>& h, const std::vector<VertexRole>& roles,
@@ -38,6 +53,9 @@ public:
         for (int e = 0; e < static_cast<int>(h.size()); ++e)
             for (int k = 0; k < 8; ++k)
                 incident_[h[e][k]].push_back(e);
+        start_edge_.resize(p.size());
+        for (size_t v = 0; v < p.size(); ++v)
+            start_edge_[v] = min_incident_edge(static_cast<int>(v));
     }
 
     [[nodiscard]] double hex_min(int e) const
@@ -46,19 +64,43 @@ public:
         return *std::min_element(q.begin(), q.end());
     }
 
-    // Energy and worst quality of the hexes around v.
+    // Energy and worst quality of the hexes around v. The energy measures each sample point's
+    // determinant against the cube of the hex's mean edge length (smooth through zero, so an
+    // inverted corner is pulled back through a flat one rather than into a collapsed edge);
+    // the worst quality is the true scaled Jacobian.
     void local(int v, double& energy, double& worst) const
     {
         energy = 0;
         worst = 1;
         for (int e : incident_[v]) {
-            const auto q = sample_qualities(hex::corners_of(pts_, hexes_[e]));
-            for (double x : q) {
+            const auto c = hex::corners_of(pts_, hexes_[e]);
+            const auto q = sample_qualities(c);
+            const auto a = sample_determinants(c);
+            double mean_edge = 0;
+            for (const auto& ed : hex::edges)
+                mean_edge += (c[ed[0]] - c[ed[1]]).norm();
+            mean_edge /= 12.0;
+            const double l3 = std::max(mean_edge * mean_edge * mean_edge, 1e-300);
+            for (int k = 0; k < 9; ++k) {
+                // The centre determinant is of summed edge vectors: 64 times a corner's scale.
+                const double x = scaled_energy_ ? q[k] : a[k] / (k == 8 ? 64.0 * l3 : l3);
                 const double d = std::max(0.0, opt_.target_quality - x);
                 energy += d * d;
-                worst = std::min(worst, x);
+                worst = std::min(worst, q[k]);
             }
         }
+    }
+
+    [[nodiscard]] double min_incident_edge(int v) const
+    {
+        double m = std::numeric_limits<double>::infinity();
+        for (int e : incident_[v])
+            for (const auto& ed : hex::edges) {
+                const int a = hexes_[e][ed[0]], b = hexes_[e][ed[1]];
+                if (a == v || b == v)
+                    m = std::min(m, (pts_[a] - pts_[b]).norm());
+            }
+        return m;
     }
 
     [[nodiscard]] VertexRole role(int v) const { return roles_.empty() ? VertexRole::free : roles_[v]; }
@@ -116,7 +158,8 @@ public:
             pts_[v] = x;
             double e1 = 0, w1 = 0;
             local(v, e1, w1);
-            if (e1 < e0 && w1 >= w0) {
+            // Also refuse moves that collapse an edge at the vertex.
+            if (e1 < e0 && w1 >= w0 && min_incident_edge(v) >= std::min(0.2 * min_edge, 0.25 * start_edge_[v])) {
                 return true;
             }
         }
@@ -140,6 +183,10 @@ public:
                 }
             return any;
         };
+        // Two energies take turns when one stalls: determinants over the mean edge length cube
+        // (escapes inversion without collapsing edges) and the scaled Jacobian itself (finishes
+        // what the first leaves tangled). Each move still never lowers the local minimum.
+        int stalled = 0;
         for (r.sweeps = 0; r.sweeps < opt_.max_sweeps; ++r.sweeps) {
             if (!mark_bad())
                 break;
@@ -148,8 +195,13 @@ public:
                 if (active[v] && improve(v))
                     ++moved;
             r.moves += moved;
-            if (moved == 0)
-                break;
+            if (moved == 0) {
+                if (++stalled >= 2)
+                    break;
+                scaled_energy_ = !scaled_energy_;
+                continue;
+            }
+            stalled = 0;
             if (progress && (r.sweeps % 10) == 9) {
                 double m = 0;
                 int inv = 0;
@@ -182,6 +234,8 @@ private:
     const SurfaceIndex* surface_;
     HexOptimizationOptions opt_;
     std::vector<std::vector<int>> incident_;
+    bool scaled_energy_ = false;
+    std::vector<double> start_edge_; // shortest edge at each vertex before optimisation, mm
 };
 
 } // namespace

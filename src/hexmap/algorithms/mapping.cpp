@@ -56,6 +56,35 @@ std::vector<Vec3> sample_exterior_faces(const BlockStructure& blocks, const HexT
     return out;
 }
 
+FitResult fit_blocks(BlockStructure& blocks, const SurfaceIndex& surface, const FitOptions& options,
+                     const ProgressCallback& progress)
+{
+    FitResult r;
+    const int np = static_cast<int>(blocks.points.size());
+    const HexTopology topo = hex_topology(blocks.blocks, np);
+    std::vector<Vec3>& pts = blocks.points;
+    const std::vector<Vec3> before = pts;
+    r.displacement = map_to_surface(pts, topo, surface, options.displacement, progress);
+
+    std::vector<Vec3> from, to;
+    for (int v : topo.exterior_vertices) {
+        from.push_back(before[v]);
+        to.push_back(pts[v]);
+    }
+    const ThinPlateSpline tps = fit_thin_plate_spline(from, to);
+    for (int v = 0; v < np; ++v)
+        if (!topo.is_exterior[v])
+            pts[v] = tps.apply(before[v]);
+    r.min_scaled_jacobian_after_spline = min_scaled_jacobian(pts, blocks.blocks);
+    r.inverted_after_spline = static_cast<int>(blocks_below(pts, blocks.blocks, 0.0).size());
+
+    std::vector<VertexRole> roles(np, VertexRole::free);
+    for (int v : topo.exterior_vertices)
+        roles[v] = VertexRole::on_surface;
+    r.repair = optimize_hexes(pts, blocks.blocks, roles, &surface, options.repair, progress);
+    return r;
+}
+
 MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target, const TriangleSurface* template_surface,
                      const MapOptions& options, const ProgressCallback& progress)
 {
@@ -91,28 +120,17 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
         r.enclose = enclose_surface(pts, blocks.blocks, topo, target_index, options.enclose_options, progress);
     }
 
-    clock.start("displacement");
-    const std::vector<Vec3> before = pts;
-    r.displacement = map_to_surface(pts, topo, target_index, options.displacement, progress);
-
-    clock.start("thin-plate spline");
-    std::vector<Vec3> from, to;
-    for (int v : topo.exterior_vertices) {
-        from.push_back(before[v]);
-        to.push_back(pts[v]);
-    }
-    const ThinPlateSpline tps = fit_thin_plate_spline(from, to);
-    for (int v = 0; v < np; ++v)
-        if (!topo.is_exterior[v])
-            pts[v] = tps.apply(before[v]);
-    r.min_scaled_jacobian_after_spline = min_scaled_jacobian(pts, blocks.blocks);
-    r.inverted_after_spline = static_cast<int>(blocks_below(pts, blocks.blocks, 0.0).size());
-
-    clock.start("block repair");
-    std::vector<VertexRole> roles(np, VertexRole::free);
-    for (int v : topo.exterior_vertices)
-        roles[v] = VertexRole::on_surface;
-    r.repair = optimize_hexes(pts, blocks.blocks, roles, &target_index, options.repair, progress);
+    clock.start("fit");
+    BlockStructure moved{std::move(pts), blocks.blocks, {}};
+    FitOptions fo;
+    fo.displacement = options.displacement;
+    fo.repair = options.repair;
+    const FitResult fit = fit_blocks(moved, target_index, fo, progress);
+    pts = std::move(moved.points);
+    r.displacement = fit.displacement;
+    r.min_scaled_jacobian_after_spline = fit.min_scaled_jacobian_after_spline;
+    r.inverted_after_spline = fit.inverted_after_spline;
+    r.repair = fit.repair;
 
     clock.start("checks");
     r.min_scaled_jacobian = min_scaled_jacobian(pts, blocks.blocks);

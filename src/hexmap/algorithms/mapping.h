@@ -57,6 +57,29 @@ struct MapResult {
     std::vector<StageTime> timings;
 };
 
+/// Options of fit_blocks.
+struct FitOptions {
+    DisplacementOptions displacement;
+    /// Blocks below this scaled Jacobian after the spline are repaired (exterior vertices slide
+    /// on the surface, interior ones move freely).
+    HexOptimizationOptions repair{0.2, 200, 0.25};
+};
+
+/// Outcome of fit_blocks.
+struct FitResult {
+    DisplacementResult displacement;
+    double min_scaled_jacobian_after_spline = 0;
+    int inverted_after_spline = 0;
+    HexOptimizationResult repair;
+};
+
+/// Fits a block structure that is already near `surface` onto it, in place: exterior vertices
+/// onto the surface by displacement mapping, interior vertices by the thin-plate spline of the
+/// exterior displacements, then repair of poor blocks. The last three steps of map_blocks; also
+/// the first step of meshing blocks that were not made on this very surface.
+FitResult fit_blocks(BlockStructure& blocks, const SurfaceIndex& surface, const FitOptions& options = {},
+                     const ProgressCallback& progress = {});
+
 /// Maps `blocks` (the template) onto `target`. `template_surface` (may be null) is the bone the
 /// template was made on; with it, registration is surface to surface.
 /// \throw InvalidInput for unusable inputs (see hex_topology, register_points).

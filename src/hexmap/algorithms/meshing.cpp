@@ -233,8 +233,22 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
     res.surface_node.assign(nn, 0);
     report(progress, MessageKind::info, std::to_string(nn) + " nodes");
 
+    const std::vector<Vec3> vertex_normals = exterior_vertex_normals(blocks.points, topo);
+    // Direction of normal projection: the structure's vertex normals, interpolated over the
+    // block (on a face only that face's corners count), so neighbouring nodes get neighbouring
+    // directions and their images on the surface keep their order.
+    auto normal_at = [&](const Hex& h, const Grid& g, const std::array<int, 3>& idx) -> Vec3 {
+        hex::Corners n;
+        for (int c = 0; c < 8; ++c)
+            n[c] = vertex_normals[h[c]];
+        const Vec3 v = hex::trilinear(n, double(idx[0]) / (g.n[0] - 1), double(idx[1]) / (g.n[1] - 1),
+                                      double(idx[2]) / (g.n[2] - 1));
+        const double l = v.norm();
+        return l > 0 ? Vec3(v / l) : Vec3::Zero();
+    };
+    bool projecting = false;
     auto project = [&](const Vec3& p, const Vec3& normal) -> Vec3 {
-        if (options.projection == Projection::none)
+        if (!projecting || options.projection == Projection::none)
             return p;
         const ClosestPoint cp = surface->closest_point(p);
         if (options.projection == Projection::normal && normal.squaredNorm() > 0) {
@@ -246,7 +260,9 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
 
     // 2. Vertices, then edges, then faces, then block interiors: each stage interpolates from
     // the (projected) nodes of the one before.
-    for (int stage = 0; stage < 4; ++stage) {
+    auto place = [&](int last_stage) {
+    std::fill(done.begin(), done.end(), 0);
+    for (int stage = 0; stage <= last_stage; ++stage) {
         for (int b = 0; b < nb; ++b) {
             const Grid& g = grids[b];
             const Hex& h = blocks.blocks[b];
@@ -275,6 +291,8 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
                                     c = cc;
                             x[id] = corners[c];
                             res.surface_node[id] = topo.is_exterior[h[c]];
+                            if (res.surface_node[id])
+                                x[id] = project(x[id], vertex_normals[h[c]]);
                         } else if (stage == 1) {
                             // Straight between the edge's end nodes, then onto the surface if exterior.
                             std::array<int, 3> lo = idx, hi = idx;
@@ -292,7 +310,7 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
                             }
                             if (exterior_edge.count(ekey(va, vc))) {
                                 res.surface_node[id] = 1;
-                                x[id] = project(x[id], Vec3::Zero());
+                                x[id] = project(x[id], normal_at(h, g, idx));
                             }
                         } else if (stage == 2) {
                             // The face this node is on: the one axis at its bound.
@@ -303,9 +321,7 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
                             const int local_face = 2 * fixed_axis + (idx[fixed_axis] == 0 ? 0 : 1);
                             if (face_is_exterior[b][local_face]) {
                                 res.surface_node[id] = 1;
-                                const auto& f = hex::faces[local_face];
-                                const Vec3 n = (corners[f[2]] - corners[f[0]]).cross(corners[f[3]] - corners[f[1]]);
-                                x[id] = project(x[id], n.normalized());
+                                x[id] = project(x[id], normal_at(h, g, idx));
                             }
                         } else {
                             x[id] = transfinite(x, g, i, j, k);
@@ -313,6 +329,73 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
                         (void)fixed_axes;
                     }
         }
+    }
+    };
+
+    if (options.interior == InteriorPlacement::transfinite || options.projection == Projection::none) {
+        projecting = true;
+        place(3);
+    } else {
+        // Reference positions without projection, then the boundary projected, then the
+        // boundary displacement spread harmonically into the rest of the mesh.
+        projecting = false;
+        place(3);
+        const std::vector<Vec3> reference = x;
+        projecting = true;
+        place(2);
+        std::vector<Vec3> d(nn, Vec3::Zero());
+        for (int i = 0; i < nn; ++i)
+            if (res.surface_node[i])
+                d[i] = x[i] - reference[i];
+        std::vector<std::vector<int>> nbr(nn);
+        for (int b = 0; b < nb; ++b) {
+            const Grid& g = grids[b];
+            for (int k = 0; k < g.n[2]; ++k)
+                for (int j = 0; j < g.n[1]; ++j)
+                    for (int i = 0; i < g.n[0]; ++i) {
+                        const int id = g.at(i, j, k);
+                        if (i + 1 < g.n[0]) {
+                            nbr[id].push_back(g.at(i + 1, j, k));
+                            nbr[g.at(i + 1, j, k)].push_back(id);
+                        }
+                        if (j + 1 < g.n[1]) {
+                            nbr[id].push_back(g.at(i, j + 1, k));
+                            nbr[g.at(i, j + 1, k)].push_back(id);
+                        }
+                        if (k + 1 < g.n[2]) {
+                            nbr[id].push_back(g.at(i, j, k + 1));
+                            nbr[g.at(i, j, k + 1)].push_back(id);
+                        }
+                    }
+        }
+        for (auto& v : nbr) {
+            std::sort(v.begin(), v.end());
+            v.erase(std::unique(v.begin(), v.end()), v.end());
+        }
+        double dmax = 0;
+        for (int i = 0; i < nn; ++i)
+            dmax = std::max(dmax, d[i].norm());
+        const double settle = 1e-6 * std::max(dmax, 1e-300);
+        for (int sweep = 0; sweep < options.harmonic_sweeps; ++sweep) {
+            double change = 0;
+            for (int i = 0; i < nn; ++i) {
+                if (res.surface_node[i] || nbr[i].empty())
+                    continue;
+                Vec3 avg = Vec3::Zero();
+                for (int j : nbr[i])
+                    avg += d[j];
+                avg /= static_cast<double>(nbr[i].size());
+                // Over-relaxed Gauss-Seidel (factor 1.6) converges several times faster.
+                const Vec3 next = d[i] + 1.6 * (avg - d[i]);
+                change = std::max(change, (next - d[i]).norm());
+                d[i] = next;
+            }
+            if (change < settle)
+                break;
+        }
+        for (int i = 0; i < nn; ++i)
+            if (!res.surface_node[i])
+                x[i] = reference[i] + d[i];
     }
 
     // 3. Elements: per block in k, j, i order.

@@ -23,9 +23,22 @@ enum class Projection {
     none,          ///< leave nodes where transfinite interpolation puts them
 };
 
+/// How nodes off the surface follow the projected boundary.
+enum class InteriorPlacement {
+    /// Gordon-Hall transfinite interpolation inside each block from its faces, interior faces
+    /// from their (straight) edges: IA-FEMesh's way. Concave bone regions fold thin outer layers.
+    transfinite,
+    /// The projection displacement of the boundary nodes spread through the whole mesh as a
+    /// discrete harmonic field (graph Laplacian, Gauss-Seidel), added to the transfinite
+    /// positions of the unprojected blocks: interior faces and edges bend with the surface.
+    harmonic,
+};
+
 /// Options of mesh_blocks.
 struct MeshingOptions {
     Projection projection = Projection::closest_point;
+    InteriorPlacement interior = InteriorPlacement::harmonic;
+    int harmonic_sweeps = 400; ///< at most; stops earlier when the field settles
 };
 
 /// Outcome of mesh_blocks.

@@ -1,0 +1,79 @@
+#pragma once
+// Shared pieces of the hexmap command-line tool: console output, exit codes, loading inputs
+// with their checks, and writing reports.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/fidelity.h"
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap::cli {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+/// Exit codes, one per kind of failure.
+enum Exit : int {
+    ok = 0,
+    internal_error = 1,
+    usage_error = 2,
+    io_error = 3,            ///< a file missing, unreadable, malformed or not writable
+    invalid_input = 4,       ///< readable but unusable data
+    registration_failed = 5, ///< registration did not converge or gave an implausible fit
+    goal_missed = 6,         ///< the result does not meet its validity goals
+};
+
+/// An error that ends a command with a given exit code and message.
+struct CommandError : std::runtime_error {
+    int code;
+    CommandError(int c, const std::string& what) : std::runtime_error(what), code(c) {}
+};
+
+/// Prints progress on stderr (stages and info unless quiet; warnings always).
+struct Console {
+    bool quiet = false;
+    void operator()(MessageKind kind, const std::string& text) const;
+    [[nodiscard]] ProgressCallback callback() const
+    {
+        return [this](MessageKind k, const std::string& t) { (*this)(k, t); };
+    }
+};
+
+/// A subcommand: its CLI11 node and what runs it.
+struct Command {
+    CLI::App* app = nullptr;
+    std::function<int()> run;
+};
+
+void add_map_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+
+/// Throws IoError when `p` exists and overwriting was not asked for.
+void refuse_overwrite(const fs::path& p, bool force);
+/// Writes JSON through a temporary file.
+void write_json(const fs::path& p, const json& j);
+/// Reads and checks a surface; warnings go to the console; figures into `report` if given.
+TriangleSurface load_surface(const fs::path& p, const Console& con, json* report);
+/// Reads and checks blocks; seeds computed from `element_size` (mm; 0: diagonal / 40) when absent.
+BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const Console& con, json* report);
+
+/// JSON of a quality summary (without the per-element vector).
+json quality_json(const QualitySummary& q);
+/// JSON of a surface fidelity.
+json fidelity_json(const SurfaceFidelity& f);
+/// Human-readable lines of a quality summary, in columns (one column per summary).
+std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,
+                          const std::vector<const SurfaceFidelity*>& f);
+
+} // namespace hexmap::cli

@@ -1,0 +1,286 @@
+// hexmap mesh, quality and improve: blocks to an FE mesh, its quality, and its improvement.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "cli.h"
+#include "hexmap/algorithms/improvement.h"
+#include "hexmap/algorithms/mapping.h"
+#include "hexmap/algorithms/meshing.h"
+#include "hexmap/algorithms/seeding.h"
+#include "hexmap/core/errors.h"
+#include "hexmap/io/mesh_io.h"
+#include "hexmap/version.h"
+
+namespace hexmap::cli {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct MeshArgs {
+    fs::path blocks, surface, report;
+    std::vector<fs::path> outputs;
+    double element_size = 0;
+    long long elements = 0;
+    bool fix_seeds = false, improve = false, reduced = false, force = false, no_fit = false;
+    std::string projection = "closest";
+    double target_min_sj = 0.5;
+};
+
+void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, const std::vector<char>& surface_nodes,
+                   bool reduced)
+{
+    io::MeshWriteOptions wo;
+    wo.fe.reduced_integration = reduced;
+    wo.fe.surface_nodes = surface_nodes;
+    for (const fs::path& p : outputs)
+        io::write_hex_mesh(p, mesh, wo);
+}
+
+int run_mesh(const MeshArgs& a, const Console& con)
+{
+    for (const fs::path& p : a.outputs) {
+        if (!io::is_mesh_format(p))
+            throw IoError(p.string() + ": unknown mesh format (use .vtu, .vtk, .inp, .feb or .msh)");
+        refuse_overwrite(p, a.force);
+    }
+    if (!a.report.empty())
+        refuse_overwrite(a.report, a.force);
+    json report;
+    report["hexmap_version"] = hexmap::version;
+    report["units"] = "mm";
+    con(MessageKind::stage, "read");
+    BlockStructure blocks = load_blocks(a.blocks, false, a.element_size, con, &report["blocks"]);
+    const TriangleSurface surface = load_surface(a.surface, con, &report["surface"]);
+    const auto t0 = std::chrono::steady_clock::now();
+    const SurfaceIndex index(surface);
+
+    con(MessageKind::stage, "seeding");
+    if (a.element_size > 0)
+        blocks.seeds = seeds_from_element_size(blocks, a.element_size);
+    else if (a.elements > 0)
+        blocks.seeds = seeds_for_element_count(blocks, a.elements);
+    else if (a.fix_seeds)
+        blocks.seeds = make_seeds_consistent(blocks.blocks, blocks.seeds);
+    report["seeding"] = {{"elements_from_seeds", element_count(blocks.seeds)}};
+
+    if (!a.no_fit) {
+        con(MessageKind::stage, "fit blocks");
+        const FitResult fr = fit_blocks(blocks, index, {}, con.callback());
+        report["fit"] = {{"min_block_sj_after_spline", fr.min_scaled_jacobian_after_spline},
+                         {"min_block_sj", fr.repair.min_quality_after},
+                         {"inverted_blocks", fr.repair.inverted_after}};
+    }
+    con(MessageKind::stage, "meshing");
+    MeshingOptions mo;
+    mo.projection = a.projection == "normal" ? Projection::normal
+                    : a.projection == "none" ? Projection::none
+                                             : Projection::closest_point;
+    MeshingResult m = mesh_blocks(blocks, &index, mo, con.callback());
+    const double t_mesh = seconds_since(t0);
+
+    con(MessageKind::stage, "quality");
+    const QualitySummary q0 = summarize_quality(m.mesh);
+    report["quality"] = quality_json(q0);
+    std::vector<std::string> names{"meshed"};
+    std::vector<QualitySummary> qs{q0};
+    double t_improve = 0;
+    ImproveResult ir;
+    if (a.improve) {
+        con(MessageKind::stage, "improve");
+        const auto t1 = std::chrono::steady_clock::now();
+        ImproveOptions io;
+        io.target_min_sj = a.target_min_sj;
+        ir = improve_mesh(m.mesh, index, m.surface_node, io, con.callback());
+        t_improve = seconds_since(t1);
+        qs.push_back(summarize_quality(m.mesh));
+        names.push_back("improved");
+        report["quality_improved"] = quality_json(qs.back());
+        report["improvement"] = {{"target_min_sj", a.target_min_sj},
+                                 {"goal_reached", ir.goal_reached},
+                                 {"kept_input", ir.kept_input},
+                                 {"sweeps", ir.optimization.sweeps},
+                                 {"moves", ir.optimization.moves},
+                                 {"elements_below_goal", ir.below_goal}};
+    }
+    const SurfaceFidelity fid = surface_fidelity(m.mesh, index);
+    report["fidelity"] = fidelity_json(fid);
+    report["timings_s"] = {{"seeding_meshing", t_mesh}, {"improve", t_improve}};
+    report["nodes"] = m.mesh.points.size();
+    report["elements"] = m.mesh.elements.size();
+
+    con(MessageKind::stage, "write");
+    write_outputs(a.outputs, m.mesh, m.surface_node, a.reduced);
+    if (!a.report.empty())
+        write_json(a.report, report);
+    if (!con.quiet) {
+        std::vector<const SurfaceFidelity*> f(qs.size(), nullptr);
+        f.back() = &fid;
+        std::printf("%zu nodes, %zu elements; meshing %.3f s%s\n", m.mesh.points.size(), m.mesh.elements.size(), t_mesh,
+                    a.improve ? (", improvement " + std::to_string(t_improve) + " s").c_str() : "");
+        std::printf("%s", quality_table(names, qs, f).c_str());
+        for (const fs::path& p : a.outputs)
+            std::printf("wrote %s\n", p.string().c_str());
+    }
+    const QualitySummary& last = qs.back();
+    if (last.sj_nonpositive.count > 0) {
+        const std::string msg = std::to_string(last.sj_nonpositive.count) + " element(s) are inverted (scaled Jacobian <= 0)";
+        if (a.improve)
+            throw CommandError(goal_missed, msg + " after improvement (see the report for where)");
+        con(MessageKind::warning, msg + "; --improve untangles them");
+    }
+    if (a.improve && !ir.goal_reached)
+        con(MessageKind::warning, "improvement did not reach min scaled Jacobian " + std::to_string(a.target_min_sj) +
+                                      " (" + std::to_string(ir.below_goal.size()) + " element(s) below; see the report)");
+    return ok;
+}
+
+struct QualityArgs {
+    std::vector<fs::path> meshes;
+    fs::path surface;
+    bool json_out = false;
+};
+
+int run_quality(const QualityArgs& a, const Console& con)
+{
+    std::vector<QualitySummary> qs;
+    std::vector<SurfaceFidelity> fs_;
+    std::vector<std::string> names;
+    TriangleSurface surface;
+    std::unique_ptr<SurfaceIndex> index;
+    if (!a.surface.empty()) {
+        surface = load_surface(a.surface, con, nullptr);
+        index = std::make_unique<SurfaceIndex>(surface);
+    }
+    json out = json::array();
+    for (const fs::path& p : a.meshes) {
+        const HexMesh m = io::read_hex_mesh(p);
+        qs.push_back(summarize_quality(m));
+        names.push_back(p.filename().string());
+        json j = {{"file", p.string()}, {"nodes", m.points.size()}, {"quality", quality_json(qs.back())}};
+        if (index) {
+            fs_.push_back(surface_fidelity(m, *index));
+            j["fidelity"] = fidelity_json(fs_.back());
+        }
+        out.push_back(j);
+    }
+    if (a.json_out) {
+        std::printf("%s\n", (out.size() == 1 ? out[0] : out).dump(2).c_str());
+    } else {
+        std::vector<const SurfaceFidelity*> f;
+        for (size_t i = 0; i < qs.size(); ++i)
+            f.push_back(index ? &fs_[i] : nullptr);
+        std::printf("%s", quality_table(names, qs, f).c_str());
+    }
+    return ok;
+}
+
+struct ImproveArgs {
+    fs::path mesh, surface, output, report;
+    double target_min_sj = 0.5;
+    bool force = false;
+};
+
+int run_improve(const ImproveArgs& a, const Console& con)
+{
+    if (!io::is_mesh_format(a.output))
+        throw IoError(a.output.string() + ": unknown mesh format (use .vtu, .vtk, .inp, .feb or .msh)");
+    refuse_overwrite(a.output, a.force);
+    if (!a.report.empty())
+        refuse_overwrite(a.report, a.force);
+    con(MessageKind::stage, "read");
+    HexMesh mesh = io::read_hex_mesh(a.mesh);
+    const TriangleSurface surface = load_surface(a.surface, con, nullptr);
+    const SurfaceIndex index(surface);
+    const QualitySummary q0 = summarize_quality(mesh);
+    con(MessageKind::stage, "improve");
+    const auto t0 = std::chrono::steady_clock::now();
+    ImproveOptions o;
+    o.target_min_sj = a.target_min_sj;
+    const ImproveResult r = improve_mesh(mesh, index, {}, o, con.callback());
+    const double t = seconds_since(t0);
+    const QualitySummary q1 = summarize_quality(mesh);
+    const SurfaceFidelity fid = surface_fidelity(mesh, index);
+    con(MessageKind::stage, "write");
+    io::write_hex_mesh(a.output, mesh);
+    if (!a.report.empty())
+        write_json(a.report, {{"hexmap_version", hexmap::version},
+                              {"before", quality_json(q0)},
+                              {"after", quality_json(q1)},
+                              {"fidelity", fidelity_json(fid)},
+                              {"goal_reached", r.goal_reached},
+                              {"kept_input", r.kept_input},
+                              {"elements_below_goal", r.below_goal},
+                              {"seconds", t}});
+    if (!con.quiet) {
+        std::printf("improvement %.3f s, goal min SJ %.2f %s\n", t, a.target_min_sj, r.goal_reached ? "reached" : "NOT reached");
+        std::printf("%s", quality_table({"before", "after"}, {q0, q1}, {nullptr, &fid}).c_str());
+        std::printf("wrote %s\n", a.output.string().c_str());
+    }
+    if (q1.sj_nonpositive.count > 0)
+        throw CommandError(goal_missed, std::to_string(q1.sj_nonpositive.count) + " element(s) are still inverted");
+    if (!r.goal_reached)
+        con(MessageKind::warning, std::to_string(r.below_goal.size()) + " element(s) remain below the goal (see the report)");
+    return ok;
+}
+
+} // namespace
+
+void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& out)
+{
+    auto a = std::make_shared<MeshArgs>();
+    CLI::App* c = app.add_subcommand("mesh", "mesh a building-block structure into an all-hex FE mesh on a surface");
+    c->add_option("--blocks", a->blocks, "building blocks (.vtk legacy or .vtu), e.g. the output of `hexmap map`")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_option("--surface", a->surface, "bone surface the mesh boundary goes onto, mm")->required()->check(CLI::ExistingFile);
+    auto* es = c->add_option("--element-size", a->element_size, "element size in mm (seeds from it)");
+    auto* ne = c->add_option("--elements", a->elements, "about this many elements in total");
+    es->excludes(ne);
+    c->add_flag("--no-fit", a->no_fit,
+                "mesh the blocks as they are (default: first fit their exterior vertices onto the surface, interior by spline)");
+    c->add_flag("--fix-seeds", a->fix_seeds, "make inconsistent Mesh_Seed values agree along chords (largest wins)");
+    c->add_option("--projection", a->projection, "how boundary nodes go onto the surface")
+        ->check(CLI::IsMember({"closest", "normal", "none"}))
+        ->capture_default_str();
+    c->add_flag("--improve", a->improve, "untangle and optimise after meshing (boundary kept on the surface)");
+    c->add_option("--target-min-sj", a->target_min_sj, "improvement goal for the minimum scaled Jacobian")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
+    c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
+    c->add_option("-o,--output", a->outputs, "mesh file(s): .vtu .vtk .inp .feb .msh (repeat -o for several)")->required();
+    c->add_option("--report", a->report, "JSON report of every figure");
+    c->add_flag("-f,--force", a->force, "overwrite existing output files");
+    out.push_back({c, [a, &con] { return run_mesh(*a, con); }});
+}
+
+void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>& out)
+{
+    auto a = std::make_shared<QualityArgs>();
+    CLI::App* c = app.add_subcommand("quality", "quality of hex meshes (Verdict's definitions), side by side");
+    c->add_option("mesh", a->meshes, "hex mesh file(s) (.vtk legacy or .vtu)")->required()->check(CLI::ExistingFile);
+    c->add_option("--surface", a->surface, "bone surface for fidelity figures, mm")->check(CLI::ExistingFile);
+    c->add_flag("--json", a->json_out, "print JSON instead of a table");
+    out.push_back({c, [a, &con] { return run_quality(*a, con); }});
+}
+
+void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out)
+{
+    auto a = std::make_shared<ImproveArgs>();
+    CLI::App* c = app.add_subcommand("improve", "untangle and optimise a hex mesh, boundary nodes kept on the surface");
+    c->add_option("mesh", a->mesh, "hex mesh (.vtk legacy or .vtu)")->required()->check(CLI::ExistingFile);
+    c->add_option("--surface", a->surface, "bone surface, mm")->required()->check(CLI::ExistingFile);
+    c->add_option("--target-min-sj", a->target_min_sj, "goal for the minimum scaled Jacobian")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
+    c->add_option("-o,--output", a->output, "improved mesh (.vtu .vtk .inp .feb .msh)")->required();
+    c->add_option("--report", a->report, "JSON report");
+    c->add_flag("-f,--force", a->force, "overwrite existing output files");
+    out.push_back({c, [a, &con] { return run_improve(*a, con); }});
+}
+
+} // namespace hexmap::cli

@@ -1,0 +1,42 @@
+#pragma once
+/// \file improvement.h
+/// \brief Mesh improvement with the boundary kept on the bone surface: boundary nodes are put on
+/// the surface, then untangling and quality optimisation (hex_optimization.h) move interior
+/// nodes freely and slide boundary nodes on the surface.
+
+#include <vector>
+
+#include "hexmap/algorithms/hex_optimization.h"
+#include "hexmap/algorithms/spatial.h"
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+
+namespace hexmap {
+
+/// Options of improve_mesh.
+struct ImproveOptions {
+    double target_min_sj = 0.5; ///< goal for the minimum scaled Jacobian, [0, 1)
+    int max_sweeps = 300;       ///< passes over the vertices of elements below the goal
+    bool project_boundary = true; ///< first move boundary nodes onto the surface (closest point)
+};
+
+/// Outcome of improve_mesh.
+struct ImproveResult {
+    double min_sj_input = 0;   ///< as given
+    double min_sj_before = 0;  ///< after putting the boundary on the surface
+    double min_sj_after = 0;
+    int inverted_input = 0;
+    int inverted_after = 0;
+    bool goal_reached = false; ///< min_sj_after >= target_min_sj
+    bool kept_input = false;   ///< the result was worse than the input, so the input was returned
+    HexOptimizationResult optimization;
+    std::vector<int> below_goal; ///< elements still below the goal (at most 100, worst first)
+};
+
+/// Improves `mesh` in place. `surface_nodes` (one flag per node, may be empty) marks the nodes
+/// that must stay on the surface; empty means the nodes of the mesh's boundary faces.
+/// Never returns a mesh whose minimum scaled Jacobian is below the input's. Deterministic.
+ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
+                           const ImproveOptions& options = {}, const ProgressCallback& progress = {});
+
+} // namespace hexmap

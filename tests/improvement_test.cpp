@@ -1,0 +1,78 @@
+#include <gtest/gtest.h>
+
+#include "fixtures.h"
+#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/improvement.h"
+#include "hexmap/algorithms/meshing.h"
+#include "hexmap/algorithms/quality.h"
+
+namespace hexmap {
+namespace {
+
+double min_sj(const HexMesh& m)
+{
+    double q = 1;
+    for (const Hex& h : m.elements)
+        q = std::min(q, hex_scaled_jacobian(hex::corners_of(m.points, h)));
+    return q;
+}
+
+HexMesh box_mesh(int n, const Vec3& lo, const Vec3& hi)
+{
+    const BlockStructure b = test::make_box_blocks(1, 1, 1, lo, hi, {n + 1, n + 1, n + 1});
+    return mesh_blocks(b, nullptr, {Projection::none}).mesh;
+}
+
+TEST(ImprovementTest, UntanglesATangledMesh)
+{
+    // A cube meshed 4x4x4 on the cube's own surface, with interior nodes scrambled: many
+    // elements inverted, boundary on the surface.
+    TriangleSurface cube;
+    const BlockStructure cb = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    const HexTopology ct = hex_topology(cb.blocks, 8);
+    for (const Vec3& p : cb.points)
+        cube.points.push_back(p);
+    for (const BlockFace& f : ct.exterior_faces) {
+        cube.triangles.push_back({f.v[0], f.v[1], f.v[2]});
+        cube.triangles.push_back({f.v[0], f.v[2], f.v[3]});
+    }
+    const SurfaceIndex idx(cube);
+    HexMesh m = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
+    unsigned state = 12345;
+    auto rnd = [&state] {
+        state = state * 1103515245u + 12345u;
+        return ((state >> 8) & 0xffff) / 65535.0 - 0.5;
+    };
+    for (size_t i = 0; i < m.points.size(); ++i)
+        if (!t.is_exterior[i])
+            m.points[i] += 1.6 * Vec3(rnd(), rnd(), rnd());
+    ASSERT_LE(min_sj(m), 0.0);
+    const ImproveResult r = improve_mesh(m, idx, {}, {});
+    EXPECT_EQ(r.inverted_after, 0);
+    EXPECT_GT(min_sj(m), 0.3);
+    for (int v : t.exterior_vertices)
+        EXPECT_LT(idx.closest_point(m.points[v]).distance, 1e-3);
+}
+
+TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
+{
+    const TriangleSurface e = test::make_ellipsoid(6, 5, 4, 32, 64);
+    const SurfaceIndex idx(e);
+    BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(-4, -3.5, -3), Vec3(4, 3.5, 3), {4, 4, 4});
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    for (int v : t.exterior_vertices)
+        b.points[v] = idx.closest_point(b.points[v]).point;
+    MeshingResult mr = mesh_blocks(b, &idx, {});
+    const double before = min_sj(mr.mesh);
+    const ImproveResult r = improve_mesh(mr.mesh, idx, mr.surface_node, {});
+    EXPECT_GE(min_sj(mr.mesh), before);
+    EXPECT_GE(r.min_sj_after, r.min_sj_input);
+    for (size_t i = 0; i < mr.mesh.points.size(); ++i)
+        if (mr.surface_node[i]) {
+            EXPECT_LT(idx.closest_point(mr.mesh.points[i]).distance, 1e-3);
+        }
+}
+
+} // namespace
+} // namespace hexmap
