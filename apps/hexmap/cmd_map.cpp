@@ -13,7 +13,7 @@ namespace {
 
 struct MapArgs {
     fs::path blocks, target, template_surface, output, report;
-    std::string mode = "similarity";
+    std::string mode = "affine";
     int steps = 5;
     bool no_enclose = false, reorder = false, force = false;
     double element_size = 0;
@@ -44,9 +44,9 @@ int run_map(const MapArgs& a, const Console& con)
         tsurf = load_surface(a.template_surface, con, &report["template_surface"]);
 
     MapOptions o;
-    o.registration.mode = a.mode == "rigid"    ? RegistrationMode::rigid
-                          : a.mode == "affine" ? RegistrationMode::affine
-                                               : RegistrationMode::similarity;
+    o.registration.mode = a.mode == "rigid"        ? RegistrationMode::rigid
+                          : a.mode == "similarity" ? RegistrationMode::similarity
+                                                   : RegistrationMode::affine;
     o.displacement.steps = a.steps;
     o.enclose = !a.no_enclose;
     const MapResult r =

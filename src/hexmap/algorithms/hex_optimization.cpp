@@ -151,7 +151,7 @@ public:
             return false;
         const Vec3 dir = -g / gn;
         double step = opt_.initial_step * min_edge;
-        for (int tries = 0; tries < 12; ++tries, step *= 0.5) {
+        for (int tries = 0; tries < 8; ++tries, step *= 0.5) {
             Vec3 x = x0 + step * dir;
             if (role(v) == VertexRole::on_surface)
                 x = surface_->closest_point(x).point;
@@ -159,7 +159,7 @@ public:
             double e1 = 0, w1 = 0;
             local(v, e1, w1);
             // Also refuse moves that collapse an edge at the vertex.
-            if (e1 < e0 && w1 >= w0 && min_incident_edge(v) >= std::min(0.2 * min_edge, 0.25 * start_edge_[v])) {
+            if (e1 < e0 && w1 >= w0 && min_incident_edge(v) >= 0.25 * start_edge_[v]) {
                 return true;
             }
         }
@@ -187,6 +187,8 @@ public:
         // (escapes inversion without collapsing edges) and the scaled Jacobian itself (finishes
         // what the first leaves tangled). Each move still never lowers the local minimum.
         int stalled = 0;
+        double best_min = r.min_quality_before;
+        int best_sweep = 0;
         for (r.sweeps = 0; r.sweeps < opt_.max_sweeps; ++r.sweeps) {
             if (!mark_bad())
                 break;
@@ -202,10 +204,17 @@ public:
                 continue;
             }
             stalled = 0;
+            // Stop when nothing is inverted and the worst element has not gained for a while.
+            double m = 0;
+            int inv = 0;
+            summarize(m, inv);
+            if (m > best_min + 1e-3) {
+                best_min = m;
+                best_sweep = r.sweeps;
+            } else if (inv == 0 && r.sweeps - best_sweep >= opt_.patience) {
+                break;
+            }
             if (progress && (r.sweeps % 10) == 9) {
-                double m = 0;
-                int inv = 0;
-                summarize(m, inv);
                 report(progress, MessageKind::info,
                        "optimisation sweep " + std::to_string(r.sweeps + 1) + ": min scaled Jacobian " +
                            std::to_string(m) + ", " + std::to_string(inv) + " inverted");

@@ -30,6 +30,8 @@ struct HexOptimizationOptions {
     int max_sweeps = 100;        ///< passes over the vertices still below the target
     /// First trial step, as a fraction of the shortest edge at the vertex.
     double initial_step = 0.25;
+    /// With nothing inverted, stop after this many sweeps without the minimum gaining 1e-3.
+    int patience = 15;
 };
 
 /// Outcome of optimize_hexes.

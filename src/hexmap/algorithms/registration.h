@@ -26,7 +26,7 @@ enum class RegistrationMode {
 
 /// Options of register_points. Defaults suit bones of any size (nothing here is absolute).
 struct RegistrationOptions {
-    RegistrationMode mode = RegistrationMode::similarity;
+    RegistrationMode mode = RegistrationMode::affine;
     int max_iterations = 100;          ///< per stage
     double relative_tolerance = 1e-5;  ///< stop when the two-way mean squared residual changes by less than this fraction
     double trim_fraction = 0.1;        ///< fraction of the worst pairs dropped in each direction [0, 0.5)
