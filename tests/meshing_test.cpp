@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
+#include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/meshing.h"
@@ -123,6 +124,42 @@ TEST(MeshingTest, SlowIaFemeshBlocksOnTheirOwnSurface)
         if (m.surface_node[i]) {
             ASSERT_LT(idx.closest_point(m.mesh.points[i]).distance, 1e-9);
         }
+}
+
+// The same with a pillow layer under the surface (no element with two faces on it): the
+// meshing alone stays under 1% of elements with SJ <= 0.
+TEST(MeshingTest, SlowIaFemeshBlocksPillowedOnTheirOwnSurface)
+{
+    BlockStructure b = io::read_blocks(test::example_dir() / "1P_4Box_Gaus05Hypercube.vtk");
+    TriangleSurface s = io::read_surface(test::example_dir() / "iafemesh_1P-SC05030303R_hexmesh_boundary.stl");
+    prepare_surface(s, "surface");
+    const SurfaceIndex idx(s);
+    b = pillow_blocks(b);
+    EXPECT_EQ(b.blocks.size(), 28u + 64u);
+    EXPECT_TRUE(seed_conflicts(b.blocks, b.seeds).empty());
+    const FitResult fit = fit_blocks(b, idx);
+    EXPECT_EQ(fit.repair.inverted_after, 0);
+    const MeshingResult m = mesh_blocks(b, &idx, {});
+    const QualitySummary q = summarize_quality(m.mesh);
+    std::printf("IA-FEMesh blocks pillowed: %zu elements, %zu with SJ <= 0 (%.2f%%), min SJ %.3f\n", q.elements,
+                q.sj_nonpositive.count, 100 * q.sj_nonpositive.fraction, q.min_scaled_jacobian);
+    EXPECT_LE(q.sj_nonpositive.fraction, 0.01);
+}
+
+TEST(PillowTest, LayerOverABoxGrid)
+{
+    const BlockStructure b = test::make_box_blocks(2, 2, 2, Vec3(0, 0, 0), Vec3(2, 2, 2), {3, 4, 5});
+    const BlockStructure p = pillow_blocks(b);
+    EXPECT_EQ(p.blocks.size(), 8u + 24u);
+    EXPECT_EQ(p.points.size(), 27u + 26u);
+    EXPECT_TRUE(seed_conflicts(p.blocks, p.seeds).empty());
+    for (const Hex& h : p.blocks)
+        EXPECT_GT(hex_scaled_jacobian(hex::corners_of(p.points, h)), 0.0);
+    // The old exterior vertices are still the exterior.
+    const HexTopology t = hex_topology(p.blocks, static_cast<int>(p.points.size()));
+    EXPECT_EQ(t.exterior_vertices.size(), 26u);
+    for (int v : t.exterior_vertices)
+        EXPECT_LT(v, 27);
 }
 
 } // namespace

@@ -87,3 +87,66 @@ BlockStructure make_box_block(const TriangleSurface& surface, double element_siz
 }
 
 } // namespace hexmap
+
+#include "hexmap/algorithms/block_topology.h"
+
+namespace hexmap {
+
+BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& options)
+{
+    if (!(options.thickness > 0 && options.thickness < 0.5) || options.layer_nodes < 2)
+        throw InvalidInput("pillowing: thickness must be in (0, 0.5) and layer_nodes >= 2");
+    if (blocks.seeds.size() != blocks.blocks.size())
+        throw InvalidInput("pillowing needs seeds for every block");
+    const int np = static_cast<int>(blocks.points.size());
+    const HexTopology topo = hex_topology(blocks.blocks, np);
+    const std::vector<Vec3> normals = exterior_vertex_normals(blocks.points, topo);
+    std::vector<double> edge_sum(np, 0.0);
+    std::vector<int> edge_count(np, 0);
+    for (const BlockFace& f : topo.exterior_faces)
+        for (int k = 0; k < 4; ++k) {
+            const int a = f.v[k], b = f.v[(k + 1) % 4];
+            const double l = (blocks.points[a] - blocks.points[b]).norm();
+            edge_sum[a] += l;
+            edge_sum[b] += l;
+            ++edge_count[a];
+            ++edge_count[b];
+        }
+    BlockStructure out;
+    out.points = blocks.points;
+    std::vector<int> inner(np, -1);
+    for (int v : topo.exterior_vertices) {
+        inner[v] = static_cast<int>(out.points.size());
+        const double h = options.thickness * edge_sum[v] / std::max(1, edge_count[v]);
+        out.points.push_back(blocks.points[v] - h * normals[v]);
+    }
+    // The old blocks now use the inner copies.
+    out.blocks = blocks.blocks;
+    for (Hex& h : out.blocks)
+        for (int& v : h)
+            if (inner[v] >= 0)
+                v = inner[v];
+    out.seeds = blocks.seeds;
+    // Node count along the local edge from corner a to corner b of a block.
+    auto count_along = [](const Seed& seed, int ca, int cb) {
+        for (int axis = 0; axis < 3; ++axis)
+            if (hex::corner_rst[ca][axis] != hex::corner_rst[cb][axis])
+                return hex::nodes_along(seed, axis);
+        return 2;
+    };
+    for (const BlockFace& f : topo.exterior_faces) {
+        const auto& lf = hex::faces[f.local_face];
+        const Seed& s = blocks.seeds[f.block];
+        // Bottom (inner) face first, in the face's outward counter-clockwise order: r along
+        // v0 -> v1, s along v0 -> v3, t outward.
+        out.blocks.push_back({inner[f.v[0]], inner[f.v[1]], inner[f.v[2]], inner[f.v[3]], f.v[0], f.v[1], f.v[2], f.v[3]});
+        Seed ns{};
+        ns[hex::seed_component_of_axis[0]] = count_along(s, lf[0], lf[1]);
+        ns[hex::seed_component_of_axis[1]] = count_along(s, lf[0], lf[3]);
+        ns[hex::seed_component_of_axis[2]] = options.layer_nodes;
+        out.seeds.push_back(ns);
+    }
+    return out;
+}
+
+} // namespace hexmap

@@ -27,3 +27,23 @@ BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOpti
 BlockStructure make_box_block(const TriangleSurface& surface, double element_size = 0);
 
 } // namespace hexmap
+
+namespace hexmap {
+
+/// Options of pillow_blocks.
+struct PillowOptions {
+    /// Thickness of the new layer as a fraction of the mean length of the exterior edges at each
+    /// vertex, (0, 0.5).
+    double thickness = 0.15;
+    int layer_nodes = 2; ///< node count through the layer's thickness (>= 2)
+};
+
+/// Pillowing (Mitchell & Tautges 1995): a layer of blocks is inserted under the exterior faces
+/// of `blocks`, one new block per exterior face, the old exterior vertices staying where they
+/// are and the rest of the structure moving inward. Afterwards no block edge where two
+/// exterior faces meet at an angle lies on the surface inside a single element, so meshing a
+/// smooth bone gives no element with two faces on the surface. Seeds are extended consistently.
+/// \throw InvalidInput if the options are out of range or the structure has no seeds.
+BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& options = {});
+
+} // namespace hexmap
