@@ -134,8 +134,9 @@ TEST(MeshingTest, SlowIaFemeshBlocksPillowedOnTheirOwnSurface)
     TriangleSurface s = io::read_surface(test::example_dir() / "iafemesh_1P-SC05030303R_hexmesh_boundary.stl");
     prepare_surface(s, "surface");
     const SurfaceIndex idx(s);
+    const size_t exterior_faces = hex_topology(b.blocks, static_cast<int>(b.points.size())).exterior_faces.size();
     b = pillow_blocks(b);
-    EXPECT_EQ(b.blocks.size(), 28u + 64u);
+    EXPECT_EQ(b.blocks.size(), 28u + exterior_faces); // one new block per exterior face
     EXPECT_TRUE(seed_conflicts(b.blocks, b.seeds).empty());
     const FitResult fit = fit_blocks(b, idx);
     EXPECT_EQ(fit.repair.inverted_after, 0);
