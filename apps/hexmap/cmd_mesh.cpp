@@ -27,7 +27,7 @@ struct MeshArgs {
     std::vector<fs::path> outputs;
     double element_size = 0;
     long long elements = 0;
-    bool fix_seeds = false, improve = false, reduced = false, force = false, no_fit = false, pillow = false;
+    bool fix_seeds = false, improve = false, reduced = false, force = false, no_fit = false, no_pillow = false;
     std::string projection = "closest";
     double target_min_sj = 0.5;
 };
@@ -67,11 +67,11 @@ int run_mesh(const MeshArgs& a, const Console& con)
         blocks.seeds = seeds_for_element_count(blocks, a.elements);
     else if (a.fix_seeds)
         blocks.seeds = make_seeds_consistent(blocks.blocks, blocks.seeds);
-    if (a.pillow) {
+    if (!a.no_pillow) {
         blocks = pillow_blocks(blocks);
         con(MessageKind::info, "pillowed: " + std::to_string(blocks.blocks.size()) + " blocks");
     }
-    report["seeding"] = {{"elements_from_seeds", element_count(blocks.seeds)}, {"pillow", a.pillow}};
+    report["seeding"] = {{"elements_from_seeds", element_count(blocks.seeds)}, {"pillow", !a.no_pillow}};
 
     if (!a.no_fit) {
         con(MessageKind::stage, "fit blocks");
@@ -248,8 +248,9 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
     es->excludes(ne);
     c->add_flag("--no-fit", a->no_fit,
                 "mesh the blocks as they are (default: first fit their exterior vertices onto the surface, interior by spline)");
-    c->add_flag("--pillow", a->pillow,
-                "insert a layer of blocks under the surface, so that no element has two faces on it");
+    c->add_flag("--no-pillow", a->no_pillow,
+                "do not insert the layer of blocks under the surface (default: insert it, so that no element has two "
+                "faces on the surface)");
     c->add_flag("--fix-seeds", a->fix_seeds, "make inconsistent Mesh_Seed values agree along chords (largest wins)");
     c->add_option("--projection", a->projection, "how boundary nodes go onto the surface")
         ->check(CLI::IsMember({"closest", "normal", "none"}))

@@ -53,6 +53,16 @@ public:
         for (int e = 0; e < static_cast<int>(h.size()); ++e)
             for (int k = 0; k < 8; ++k)
                 incident_[h[e][k]].push_back(e);
+        edge_neighbours_.resize(p.size());
+        for (const Hex& hx : h)
+            for (const auto& ed : hex::edges) {
+                edge_neighbours_[hx[ed[0]]].push_back(hx[ed[1]]);
+                edge_neighbours_[hx[ed[1]]].push_back(hx[ed[0]]);
+            }
+        for (auto& nb : edge_neighbours_) {
+            std::sort(nb.begin(), nb.end());
+            nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+        }
         start_edge_.resize(p.size());
         for (size_t v = 0; v < p.size(); ++v)
             start_edge_[v] = min_incident_edge(static_cast<int>(v));
@@ -163,6 +173,29 @@ public:
                 return true;
             }
         }
+        // The gradient step failed: try the mean of the edge neighbours (for a surface vertex,
+        // of its surface neighbours, put back on the surface), whole and half way; this spreads
+        // nodes that projection bunched together where the gradient is flat.
+        Vec3 mean = Vec3::Zero();
+        int count = 0;
+        for (int u : edge_neighbours_[v])
+            if (role(v) != VertexRole::on_surface || role(u) == VertexRole::on_surface) {
+                mean += pts_[u];
+                ++count;
+            }
+        if (count > 0) {
+            mean /= count;
+            for (double f : {1.0, 0.5, 0.25}) {
+                Vec3 x = x0 + f * (mean - x0);
+                if (role(v) == VertexRole::on_surface)
+                    x = surface_->closest_point(x).point;
+                pts_[v] = x;
+                double e1 = 0, w1 = 0;
+                local(v, e1, w1);
+                if (e1 < e0 && w1 >= w0 && min_incident_edge(v) >= 0.25 * start_edge_[v])
+                    return true;
+            }
+        }
         pts_[v] = x0;
         return false;
     }
@@ -187,20 +220,29 @@ public:
         // (escapes inversion without collapsing edges) and the scaled Jacobian itself (finishes
         // what the first leaves tangled). Each move still never lowers the local minimum.
         int stalled = 0;
+        std::vector<char> dirty(pts_.size(), 1);
         double best_min = r.min_quality_before;
         int best_sweep = 0;
         for (r.sweeps = 0; r.sweeps < opt_.max_sweeps; ++r.sweeps) {
             if (!mark_bad())
                 break;
             int moved = 0;
+            std::vector<char> next_dirty(pts_.size(), 0);
             for (int v = 0; v < static_cast<int>(pts_.size()); ++v)
-                if (active[v] && improve(v))
+                if (active[v] && dirty[v] && improve(v)) {
                     ++moved;
+                    // The vertex and everything sharing a hex with it may now move again.
+                    for (int e : incident_[v])
+                        for (int u : hexes_[e])
+                            next_dirty[u] = 1;
+                }
+            dirty.swap(next_dirty);
             r.moves += moved;
             if (moved == 0) {
                 if (++stalled >= 2)
                     break;
                 scaled_energy_ = !scaled_energy_;
+                std::fill(dirty.begin(), dirty.end(), 1); // a new energy: everyone may move
                 continue;
             }
             stalled = 0;
@@ -245,6 +287,7 @@ private:
     std::vector<std::vector<int>> incident_;
     bool scaled_energy_ = false;
     std::vector<double> start_edge_; // shortest edge at each vertex before optimisation, mm
+    std::vector<std::vector<int>> edge_neighbours_;
 };
 
 } // namespace
