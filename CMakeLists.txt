@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(hexmap VERSION 0.1.0 LANGUAGES CXX
+project(hexmap VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "All-hexahedral bone meshes by registered building blocks")
 
 option(HEXMAP_WERROR "Treat compiler warnings as errors" OFF)
@@ -17,6 +17,7 @@ find_package(nanoflann REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# (C is enabled because Debian's VTK looks up MPI's C interface for some rendering modules.)
 find_package(VTK 9 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonExecutionModel IOXML IOLegacy
   RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType
@@ -57,6 +58,7 @@ add_library(hexmap
   src/hexmap/algorithms/quality.cpp
   src/hexmap/algorithms/fidelity.cpp
   src/hexmap/algorithms/improvement.cpp
+  src/hexmap/algorithms/pipeline.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)
 target_compile_features(hexmap PUBLIC cxx_std_20)
@@ -70,15 +72,27 @@ target_link_libraries(hexmap
 hexmap_set_warnings(hexmap)
 configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hexmap/version.h @ONLY)
 
+# ---------------------------------------------------------------- pictures (VTK rendering)
+add_library(hexmap_render src/hexmap/render/figures.cpp)
+add_library(hexmap::render ALIAS hexmap_render)
+target_link_libraries(hexmap_render PUBLIC hexmap::hexmap
+  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::RenderingCore VTK::RenderingOpenGL2
+          VTK::RenderingAnnotation VTK::RenderingFreeType VTK::InteractionStyle VTK::IOImage
+          VTK::FiltersGeometry VTK::FiltersCore)
+vtk_module_autoinit(TARGETS hexmap_render MODULES VTK::RenderingOpenGL2 VTK::RenderingFreeType
+  VTK::InteractionStyle)
+hexmap_set_warnings(hexmap_render)
+
 # ---------------------------------------------------------------- command-line tool
 add_executable(hexmap_cli
   apps/hexmap/main.cpp
   apps/hexmap/cli.cpp
   apps/hexmap/cmd_map.cpp
   apps/hexmap/cmd_mesh.cpp
-  apps/hexmap/cmd_blocks.cpp)
+  apps/hexmap/cmd_blocks.cpp
+  apps/hexmap/cmd_run.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
-target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap hexmap::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_cli)
 
 if(HEXMAP_BUILD_TESTS)

@@ -22,16 +22,11 @@ build: deps
 	cmake --build $(BUILD) -j $(JOBS)
 
 demo: build
-	@mkdir -p $(DEMO_OUT)
-	$(BUILD)/hexmap map --blocks $(EXAMPLE)/1P_4Box_Gaus05Hypercube.vtk \
+	$(BUILD)/hexmap run --template $(EXAMPLE)/1P_4Box_Gaus05Hypercube.vtk \
 	  --template-surface $(EXAMPLE)/iafemesh_1P-SC05030303R_hexmesh_boundary.stl \
-	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl \
-	  -o $(DEMO_OUT)/mapped_blocks.vtk --report $(DEMO_OUT)/map_report.json --force
-	$(BUILD)/hexmap mesh --blocks $(DEMO_OUT)/mapped_blocks.vtk \
-	  --surface $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 4000 --improve \
-	  -o $(DEMO_OUT)/mesh.vtu -o $(DEMO_OUT)/mesh.inp --report $(DEMO_OUT)/mesh_report.json --force
-	@echo "Outputs in $(DEMO_OUT)/: mapped_blocks.vtk (mapped building blocks), mesh.vtu (ParaView),"
-	@echo "mesh.inp (Abaqus/CalculiX), map_report.json and mesh_report.json (every figure)."
+	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 4000 -o $(DEMO_OUT) --force
+	@echo "Outputs in $(DEMO_OUT)/: blocks.vtk (mapped building blocks), mesh.vtu (ParaView), mesh.inp"
+	@echo "(Abaqus/CalculiX), report.md and report.json (every figure), figures/ (pictures)."
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE slow

@@ -14,13 +14,16 @@ add_executable(hexmap_tests
   improvement_test.cpp
   fe_export_test.cpp
   calculix_test.cpp
+  cli_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest
-  VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel)
+  VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)
 target_compile_definitions(hexmap_tests PRIVATE
   HEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  HEXMAP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  HEXMAP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  HEXMAP_CLI="$<TARGET_FILE:hexmap_cli>")
 hexmap_set_warnings(hexmap_tests)
+add_dependencies(hexmap_tests hexmap_cli)
 gtest_discover_tests(hexmap_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-*Slow*")
 
 # Slow real-data tests (label `slow`): run by `make test-slow` and in CI.

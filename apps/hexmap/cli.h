@@ -58,6 +58,7 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
 void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Throws IoError when `p` exists and overwriting was not asked for.
 void refuse_overwrite(const fs::path& p, bool force);

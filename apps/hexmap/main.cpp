@@ -19,6 +19,7 @@ int main(int argc, char** argv)
     add_improve_command(app, con, commands);
     add_quality_command(app, con, commands);
     add_blocks_command(app, con, commands);
+    add_run_command(app, con, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

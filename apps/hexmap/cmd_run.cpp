@@ -1,0 +1,332 @@
+// hexmap run: template + subject surface -> FE-ready mesh, report and pictures in one command;
+// hexmap figures: the pictures alone (run calls it under xvfb-run when there is no display).
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "cli.h"
+#include "hexmap/algorithms/pipeline.h"
+#include "hexmap/core/errors.h"
+#include "hexmap/io/atomic_file.h"
+#include "hexmap/io/io.h"
+#include "hexmap/io/mesh_io.h"
+#include "hexmap/render/figures.h"
+#include "hexmap/version.h"
+
+namespace hexmap::cli {
+
+namespace {
+
+const char* const result_files[] = {"blocks.vtk", "mesh.vtu", "mesh.inp", "report.json", "report.md", "run-failed.json"};
+
+std::string checksum(const fs::path& p)
+{
+    // FNV-1a, 64 bit: enough to tell whether an input changed.
+    std::ifstream in(p, std::ios::binary);
+    unsigned long long h = 1469598103934665603ull;
+    char buf[65536];
+    while (in) {
+        in.read(buf, sizeof buf);
+        for (std::streamsize i = 0; i < in.gcount(); ++i)
+            h = (h ^ static_cast<unsigned char>(buf[i])) * 1099511628211ull;
+    }
+    char out[32];
+    std::snprintf(out, sizeof out, "fnv1a64:%016llx", h);
+    return out;
+}
+
+std::string shell_quote(const std::string& s)
+{
+    std::string q = "'";
+    for (char c : s)
+        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+struct FiguresArgs {
+    fs::path target, blocks, mesh, report, output;
+};
+
+int run_figures(const FiguresArgs& a, const Console& con)
+{
+    const TriangleSurface target = load_surface(a.target, con, nullptr);
+    const BlockStructure blocks = io::read_blocks(a.blocks);
+    const HexMesh mesh = io::read_hex_mesh(a.mesh);
+    std::ifstream in(a.report);
+    if (!in)
+        throw IoError(a.report.string() + ": cannot read");
+    json rep;
+    try {
+        in >> rep;
+    } catch (const std::exception& e) {
+        throw IoError(a.report.string() + ": not JSON: " + e.what());
+    }
+    fs::create_directories(a.output);
+    render::render_blocks_on_surface(a.output / "a_blocks_on_target.png", target, blocks);
+    render::render_mesh_quality(a.output / "b_mesh_scaled_jacobian.png", mesh);
+    std::vector<std::string> names;
+    std::vector<std::vector<std::size_t>> hist;
+    for (const char* key : {"quality_meshed", "quality_improved"})
+        if (rep.contains(key)) {
+            names.push_back(std::string(key) == "quality_meshed" ? "after meshing" : "after improvement");
+            hist.push_back(rep[key]["scaled_jacobian"]["histogram"].get<std::vector<std::size_t>>());
+        }
+    render::render_histograms(a.output / "c_scaled_jacobian_histogram.png", names, hist);
+    return ok;
+}
+
+struct RunArgs {
+    fs::path templ, template_surface, target, outdir;
+    double element_size = 0;
+    long long elements = 0;
+    std::string mode = "affine";
+    double target_min_sj = 0.5, goal_min_sj = 0.3;
+    bool no_figures = false, force = false, reduced = false;
+};
+
+std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std::vector<std::string>& verdict)
+{
+    std::ostringstream o;
+    o << "# hexmap run\n\n";
+    o << "- template: `" << a.templ.string() << "` (" << r.map.blocks.blocks.size() << " blocks)\n";
+    o << "- template surface: `" << a.template_surface.string() << "`\n";
+    o << "- target: `" << a.target.string() << "`\n";
+    o << "- hexmap " << hexmap::version << ", lengths in mm\n\n";
+    o << "## Verdict\n\n";
+    if (verdict.empty())
+        o << "**pass**: every goal met.\n\n";
+    else
+        for (const auto& v : verdict)
+            o << "- **missed**: " << v << "\n";
+    o << "\n## Quality\n\n```\n"
+      << quality_table({"after meshing", "after improvement"}, {r.quality_meshed, r.quality_improved},
+                       {nullptr, &r.fidelity})
+      << "```\n\n## Registration\n\n";
+    o << "- rms " << r.map.registration.rms_forward << " / " << r.map.registration.rms_backward
+      << " mm (template to target / target to template), scale " << r.map.registration.scale << ", "
+      << (r.map.registration.converged ? "converged" : "not converged") << "\n\n## Time (s)\n\n";
+    for (const auto& t : r.timings)
+        o << "- " << t.stage << ": " << t.seconds << "\n";
+    o << "\n## Files\n\n- `blocks.vtk` mapped building blocks (IA-FEMesh / ParaView)\n- `mesh.vtu` mesh with "
+         "`block_id` and `scaled_jacobian` (ParaView)\n- `mesh.inp` Abaqus / CalculiX deck (mesh, sets, outer "
+         "surface)\n- `report.json` every figure\n";
+    if (!a.no_figures)
+        o << "- `figures/` (a) blocks on the target, (b) mesh coloured by scaled Jacobian, (c) histograms\n";
+    return o.str();
+}
+
+int run_run(const RunArgs& a, const Console& con)
+{
+    // Refuse to mix with an earlier result unless asked; with --force, clear it first so a
+    // failure cannot leave an old result looking like this run's.
+    for (const char* f : result_files)
+        if (fs::exists(a.outdir / f) && !a.force)
+            throw IoError((a.outdir / f).string() + ": already exists (use --force to replace the results in " +
+                          a.outdir.string() + ")");
+    std::error_code ec;
+    fs::create_directories(a.outdir, ec);
+    if (ec || !fs::is_directory(a.outdir))
+        throw IoError(a.outdir.string() + ": cannot create the output directory: " + ec.message());
+    for (const char* f : result_files)
+        fs::remove(a.outdir / f, ec);
+    fs::remove_all(a.outdir / "figures", ec);
+    const fs::path stage_dir = a.outdir / (".hexmap-run-" + std::to_string(::getpid()));
+    fs::remove_all(stage_dir, ec);
+    fs::create_directories(stage_dir);
+    struct Cleanup {
+        fs::path dir;
+        ~Cleanup()
+        {
+            std::error_code e;
+            fs::remove_all(dir, e);
+        }
+    } cleanup{stage_dir};
+
+    auto fail = [&](int code, const std::string& stage, const std::string& why) -> int {
+        write_json(a.outdir / "run-failed.json",
+                   {{"hexmap_version", hexmap::version}, {"failed_stage", stage}, {"reason", why}});
+        std::cerr << "hexmap: run failed at " << stage << ": " << why << " (nothing written but "
+                  << (a.outdir / "run-failed.json").string() << ")\n";
+        return code;
+    };
+
+    json report;
+    report["hexmap_version"] = hexmap::version;
+    report["units"] = "mm";
+    BlockStructure blocks;
+    TriangleSurface tsurf, target;
+    con(MessageKind::stage, "read");
+    try {
+        blocks = load_blocks(a.templ, false, a.element_size, con, &report["template"]);
+        tsurf = load_surface(a.template_surface, con, &report["template_surface"]);
+        target = load_surface(a.target, con, &report["target"]);
+    } catch (const IoError& e) {
+        return fail(io_error, "read", e.what());
+    } catch (const InvalidInput& e) {
+        return fail(invalid_input, "read", e.what());
+    }
+    report["inputs"] = {{"template", {{"file", a.templ.string()}, {"checksum", checksum(a.templ)}}},
+                        {"template_surface", {{"file", a.template_surface.string()}, {"checksum", checksum(a.template_surface)}}},
+                        {"target", {{"file", a.target.string()}, {"checksum", checksum(a.target)}}}};
+
+    PipelineOptions po;
+    po.map.registration.mode = a.mode == "rigid"        ? RegistrationMode::rigid
+                               : a.mode == "similarity" ? RegistrationMode::similarity
+                                                        : RegistrationMode::affine;
+    po.element_size = a.element_size;
+    po.elements = a.elements;
+    po.improve.target_min_sj = a.target_min_sj;
+    PipelineResult r;
+    try {
+        r = run_pipeline(blocks, &tsurf, target, po, con.callback());
+    } catch (const InvalidInput& e) {
+        return fail(invalid_input, "pipeline", e.what());
+    }
+    switch (r.failed_stage) {
+    case PipelineStage::registration:
+        return fail(registration_failed, "registration", r.failure);
+    case PipelineStage::mapping:
+        return fail(goal_missed, "mapping", r.failure);
+    case PipelineStage::meshing:
+        return fail(goal_missed, "meshing", r.failure);
+    case PipelineStage::improvement:
+        return fail(goal_missed, "improvement", r.failure);
+    case PipelineStage::none:
+        break;
+    }
+
+    std::vector<std::string> verdict;
+    if (r.quality_improved.min_scaled_jacobian < a.goal_min_sj)
+        verdict.push_back("minimum scaled Jacobian " + std::to_string(r.quality_improved.min_scaled_jacobian) +
+                          " < " + std::to_string(a.goal_min_sj) + " (worst element " +
+                          std::to_string(r.quality_improved.worst[0].element) + ", block " +
+                          std::to_string(r.quality_improved.worst[0].block) + ")");
+    if (r.fidelity.mesh_to_surface.max > 1e-3)
+        verdict.push_back("a boundary node is " + std::to_string(r.fidelity.mesh_to_surface.max) +
+                          " mm off the surface (> 0.001 mm)");
+    if (r.fidelity.surface_to_mesh.mean > 0.1)
+        verdict.push_back("mean distance from the surface to the mesh " + std::to_string(r.fidelity.surface_to_mesh.mean) +
+                          " mm > 0.1 mm");
+    if (r.fidelity.surface_to_mesh.max > 1.0)
+        verdict.push_back("largest distance from the surface to the mesh " + std::to_string(r.fidelity.surface_to_mesh.max) +
+                          " mm > 1 mm (the mesh misses part of the bone)");
+
+    const auto& reg = r.map.registration;
+    report["registration"] = {{"mode", a.mode},
+                              {"rms_forward_mm", reg.rms_forward},
+                              {"rms_backward_mm", reg.rms_backward},
+                              {"scale", reg.scale},
+                              {"converged", reg.converged},
+                              {"iterations", reg.iterations}};
+    report["blocks"] = {{"count", r.map.blocks.blocks.size()},
+                        {"min_scaled_jacobian", r.map.min_scaled_jacobian},
+                        {"max_exterior_distance_mm", r.map.max_exterior_distance}};
+    report["nodes"] = r.mesh.mesh.points.size();
+    report["elements"] = r.mesh.mesh.elements.size();
+    report["quality_meshed"] = quality_json(r.quality_meshed);
+    report["quality_improved"] = quality_json(r.quality_improved);
+    report["fidelity"] = fidelity_json(r.fidelity);
+    for (const auto& t : r.timings)
+        report["timings_s"][t.stage] = t.seconds;
+    for (const auto& t : r.map.timings)
+        report["timings_s"]["map: " + t.stage] = t.seconds;
+    report["verdict"] = {{"pass", verdict.empty()}, {"missed", verdict}};
+
+    con(MessageKind::stage, "write");
+    io::write_blocks(stage_dir / "blocks.vtk", r.map.blocks);
+    io::MeshWriteOptions wo;
+    wo.fe.reduced_integration = a.reduced;
+    wo.fe.surface_nodes = r.mesh.surface_node;
+    io::write_hex_mesh(stage_dir / "mesh.vtu", r.mesh.mesh, wo);
+    io::write_hex_mesh(stage_dir / "mesh.inp", r.mesh.mesh, wo);
+    write_json(stage_dir / "report.json", report);
+    {
+        std::ofstream md(stage_dir / "report.md");
+        md << markdown_report(a, r, verdict);
+    }
+    if (!a.no_figures) {
+        con(MessageKind::stage, "figures");
+        FiguresArgs fa{a.target, stage_dir / "blocks.vtk", stage_dir / "mesh.vtu", stage_dir / "report.json",
+                       stage_dir / "figures"};
+        if (render::display_available()) {
+            run_figures(fa, con);
+        } else if (std::system("command -v xvfb-run >/dev/null 2>&1") == 0) {
+            const std::string self = fs::read_symlink("/proc/self/exe").string();
+            const std::string cmd = "xvfb-run -a " + shell_quote(self) + " -q figures --target " +
+                                    shell_quote(fa.target.string()) + " --blocks " + shell_quote(fa.blocks.string()) +
+                                    " --mesh " + shell_quote(fa.mesh.string()) + " --report " +
+                                    shell_quote(fa.report.string()) + " -o " + shell_quote(fa.output.string());
+            if (std::system(cmd.c_str()) != 0)
+                con(MessageKind::warning, "the figures could not be rendered (xvfb-run failed)");
+        } else {
+            con(MessageKind::warning, "no display and no xvfb-run: figures skipped (install xvfb or use --no-figures)");
+        }
+    }
+    // Everything is ready: move it into place.
+    for (const char* f : result_files)
+        if (fs::exists(stage_dir / f))
+            fs::rename(stage_dir / f, a.outdir / f);
+    if (fs::exists(stage_dir / "figures"))
+        fs::rename(stage_dir / "figures", a.outdir / "figures");
+
+    if (!con.quiet) {
+        std::printf("%s", quality_table({"after meshing", "after improvement"}, {r.quality_meshed, r.quality_improved},
+                                        {nullptr, &r.fidelity})
+                              .c_str());
+        double total = 0;
+        for (const auto& t : r.timings)
+            total += t.seconds;
+        std::printf("time %.2f s; results in %s/ (blocks.vtk mesh.vtu mesh.inp report.json report.md%s)\n", total,
+                    a.outdir.string().c_str(), a.no_figures ? "" : " figures/");
+    }
+    if (verdict.empty()) {
+        std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.3f, boundary on the surface, mesh covers the bone)\n",
+                    r.quality_improved.min_scaled_jacobian);
+    } else {
+        std::printf("verdict: valid mesh (no inverted element), but goals missed:\n");
+        for (const auto& v : verdict)
+            std::printf("  - %s\n", v.c_str());
+    }
+    return ok;
+}
+
+} // namespace
+
+void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out)
+{
+    auto a = std::make_shared<RunArgs>();
+    CLI::App* c = app.add_subcommand("run", "template + subject surface -> mapped blocks, FE mesh, report and pictures");
+    c->add_option("--template", a->templ, "template building blocks (.vtk or .vtu)")->required()->check(CLI::ExistingFile);
+    c->add_option("--template-surface", a->template_surface, "the bone surface the template was made on")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_option("--target", a->target, "the subject's bone surface, mm")->required()->check(CLI::ExistingFile);
+    c->add_option("-o,--output", a->outdir, "output directory")->required();
+    auto* es = c->add_option("--element-size", a->element_size, "element size in mm");
+    auto* ne = c->add_option("--elements", a->elements, "about this many elements (before the pillow layer)");
+    es->excludes(ne);
+    c->add_option("--mode", a->mode, "registration transform")
+        ->check(CLI::IsMember({"rigid", "similarity", "affine"}))
+        ->capture_default_str();
+    c->add_option("--target-min-sj", a->target_min_sj, "what improvement aims at")->capture_default_str();
+    c->add_option("--goal-min-sj", a->goal_min_sj, "the verdict's goal for the minimum scaled Jacobian")->capture_default_str();
+    c->add_flag("--no-figures", a->no_figures, "skip the pictures");
+    c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
+    c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");
+    out.push_back({c, [a, &con] { return run_run(*a, con); }});
+
+    auto f = std::make_shared<FiguresArgs>();
+    CLI::App* fc = app.add_subcommand("figures", "pictures of a run's outputs (needs a display or xvfb-run)");
+    fc->add_option("--target", f->target, "bone surface")->required()->check(CLI::ExistingFile);
+    fc->add_option("--blocks", f->blocks, "mapped blocks")->required()->check(CLI::ExistingFile);
+    fc->add_option("--mesh", f->mesh, "mesh (.vtu or .vtk)")->required()->check(CLI::ExistingFile);
+    fc->add_option("--report", f->report, "report.json of the run (histograms)")->required()->check(CLI::ExistingFile);
+    fc->add_option("-o,--output", f->output, "directory for the PNGs")->required();
+    out.push_back({fc, [f, &con] { return run_figures(*f, con); }});
+}
+
+} // namespace hexmap::cli

@@ -1,0 +1,85 @@
+#include "hexmap/algorithms/pipeline.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "hexmap/algorithms/block_templates.h"
+#include "hexmap/algorithms/seeding.h"
+
+namespace hexmap {
+
+PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface* template_surface,
+                            const TriangleSurface& target, const PipelineOptions& options,
+                            const ProgressCallback& progress)
+{
+    PipelineResult r;
+    auto t0 = std::chrono::steady_clock::now();
+    auto lap = [&](const std::string& stage) {
+        const auto now = std::chrono::steady_clock::now();
+        r.timings.push_back({stage, std::chrono::duration<double>(now - t0).count()});
+        t0 = now;
+    };
+
+    report(progress, MessageKind::stage, "map");
+    r.map = map_blocks(blocks, target, template_surface, options.map, progress);
+    lap("map");
+    const RegistrationResult& reg = r.map.registration;
+    if (options.map.register_first) {
+        if (!(reg.scale >= options.min_plausible_scale && reg.scale <= 1.0 / options.min_plausible_scale)) {
+            r.failed_stage = PipelineStage::registration;
+            r.failure = "registration scaled the template by " + std::to_string(reg.scale) +
+                        ": the target is far " + (reg.scale < 1 ? "smaller" : "larger") +
+                        " than the template (are both in mm?)";
+            return r;
+        }
+        if (!reg.converged) {
+            r.failed_stage = PipelineStage::registration;
+            r.failure = "registration did not converge in " + std::to_string(reg.iterations) + " iterations";
+            return r;
+        }
+    }
+    if (!r.map.inverted_blocks.empty()) {
+        r.failed_stage = PipelineStage::mapping;
+        r.failure = std::to_string(r.map.inverted_blocks.size()) + " block(s) inverted after mapping";
+        return r;
+    }
+
+    report(progress, MessageKind::stage, "mesh");
+    const SurfaceIndex index(target);
+    BlockStructure b = r.map.blocks;
+    if (options.element_size > 0)
+        b.seeds = seeds_from_element_size(b, options.element_size);
+    else if (options.elements > 0)
+        b.seeds = seeds_for_element_count(b, options.elements);
+    if (options.pillow) {
+        b = pillow_blocks(b);
+        const FitResult fit = fit_blocks(b, index, {}, progress);
+        if (fit.repair.inverted_after > 0) {
+            r.failed_stage = PipelineStage::meshing;
+            r.failure = "the pillowed block structure has inverted blocks";
+            return r;
+        }
+    }
+    r.mesh = mesh_blocks(b, &index, options.meshing, progress);
+    lap("mesh");
+    r.quality_meshed = summarize_quality(r.mesh.mesh);
+    lap("quality");
+
+    report(progress, MessageKind::stage, "improve");
+    r.improvement = improve_mesh(r.mesh.mesh, index, r.mesh.surface_node, options.improve, progress);
+    lap("improve");
+    r.quality_improved = summarize_quality(r.mesh.mesh);
+    r.fidelity = surface_fidelity(r.mesh.mesh, index);
+    lap("quality after");
+    if (r.quality_improved.sj_nonpositive.count > 0) {
+        r.failed_stage = PipelineStage::improvement;
+        r.failure = std::to_string(r.quality_improved.sj_nonpositive.count) +
+                    " element(s) still inverted after improvement (worst: element " +
+                    std::to_string(r.quality_improved.worst.empty() ? -1 : r.quality_improved.worst[0].element) +
+                    ", block " + std::to_string(r.quality_improved.worst.empty() ? -1 : r.quality_improved.worst[0].block) +
+                    ")";
+    }
+    return r;
+}
+
+} // namespace hexmap

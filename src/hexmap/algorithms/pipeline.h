@@ -1,0 +1,51 @@
+#pragma once
+/// \file pipeline.h
+/// \brief The whole chain for one subject: map the template, mesh, improve, measure.
+
+#include <string>
+#include <vector>
+
+#include "hexmap/algorithms/fidelity.h"
+#include "hexmap/algorithms/improvement.h"
+#include "hexmap/algorithms/mapping.h"
+#include "hexmap/algorithms/meshing.h"
+#include "hexmap/algorithms/quality.h"
+
+namespace hexmap {
+
+/// Options of run_pipeline.
+struct PipelineOptions {
+    MapOptions map;
+    double element_size = 0;   ///< mm; 0: use `elements` or the template's seeds
+    long long elements = 0;    ///< about this many elements (before the pillow layer); 0: see above
+    bool pillow = true;        ///< a layer of blocks under the surface (pillow_blocks)
+    MeshingOptions meshing;
+    ImproveOptions improve;
+    double min_plausible_scale = 0.05; ///< registration scales outside [min, 1/min] are refused
+};
+
+/// Which stage a pipeline failure belongs to.
+enum class PipelineStage { none, registration, mapping, meshing, improvement };
+
+/// Outcome of run_pipeline.
+struct PipelineResult {
+    MapResult map;               ///< mapped blocks (before pillowing) and mapping figures
+    MeshingResult mesh;          ///< the final mesh (improved)
+    QualitySummary quality_meshed;   ///< before improvement
+    QualitySummary quality_improved; ///< after improvement
+    ImproveResult improvement;
+    SurfaceFidelity fidelity;
+    std::vector<StageTime> timings;
+    PipelineStage failed_stage = PipelineStage::none; ///< none when every goal was met
+    std::string failure;         ///< why, when failed_stage is not none
+};
+
+/// Runs map -> pillow -> seed -> mesh -> improve -> quality for one target. Goals: registration
+/// converged with a plausible scale, no inverted block, no inverted element after improvement.
+/// A missed goal stops the chain and is reported in the result (not thrown).
+/// \throw InvalidInput for unusable inputs.
+PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface* template_surface,
+                            const TriangleSurface& target, const PipelineOptions& options = {},
+                            const ProgressCallback& progress = {});
+
+} // namespace hexmap

@@ -1,0 +1,37 @@
+#pragma once
+/// \file figures.h
+/// \brief Off-screen pictures of blocks, meshes and quality histograms (VTK, PNG).
+///
+/// Debian's VTK renders through X: without a display, run the caller under `xvfb-run`.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap::render {
+
+/// Size of a picture in pixels.
+struct FigureOptions {
+    int width = 1200;
+    int height = 900;
+};
+
+/// True when a picture can be rendered here (an X display is set).
+bool display_available();
+
+/// The target surface (grey) with the block structure drawn over it (edges in blue, faces
+/// translucent). \throw IoError if the PNG cannot be written or nothing can be rendered.
+void render_blocks_on_surface(const std::filesystem::path& png, const TriangleSurface& surface,
+                              const BlockStructure& blocks, const FigureOptions& options = {});
+
+/// The mesh boundary coloured by the scaled Jacobian of its elements, with a colour bar.
+void render_mesh_quality(const std::filesystem::path& png, const HexMesh& mesh, const FigureOptions& options = {});
+
+/// Histograms of the scaled Jacobian (equal bins over [-1, 1]) side by side, one colour each.
+void render_histograms(const std::filesystem::path& png, const std::vector<std::string>& names,
+                       const std::vector<std::vector<std::size_t>>& histograms, const FigureOptions& options = {});
+
+} // namespace hexmap::render

@@ -1,0 +1,228 @@
+// The command-line tool as a user runs it: exit codes, messages, files left behind.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <sys/wait.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPNGReader.h>
+#include <vtkPointData.h>
+#include <vtkDataArray.h>
+
+#include "hexmap/algorithms/quality.h"
+#include "hexmap/io/io.h"
+#include "hexmap/io/mesh_io.h"
+#include "test_data.h"
+
+namespace hexmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+    int code = -1;
+    std::string err;
+};
+
+class CliTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir_ = fs::temp_directory_path() /
+               ("hexmap_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    Outcome hexmap(const std::string& args) const
+    {
+        const fs::path err = dir_ / "stderr.txt";
+        const std::string cmd = std::string(HEXMAP_CLI) + " " + args + " >/dev/null 2>" + err.string();
+        const int status = std::system(cmd.c_str());
+        Outcome r;
+        r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        std::ifstream in(err);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        r.err = ss.str();
+        return r;
+    }
+
+    static std::string ex(const char* f) { return (test::example_dir() / f).string(); }
+    std::string map_args(const std::string& target) const
+    {
+        return "map --blocks " + ex("1P_4Box_Gaus05Hypercube.vtk") + " --template-surface " +
+               ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") + " --target " + target;
+    }
+    std::string run_args(const std::string& target, const fs::path& out) const
+    {
+        return "run --template " + ex("1P_4Box_Gaus05Hypercube.vtk") + " --template-surface " +
+               ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") + " --target " + target + " -o " + out.string();
+    }
+    fs::path truncated_stl() const
+    {
+        const fs::path p = dir_ / "truncated.stl";
+        std::ifstream in(ex("opensim_mobl_r_index_proximal.stl"), std::ios::binary);
+        std::vector<char> bytes(1000);
+        in.read(bytes.data(), 1000);
+        std::ofstream(p, std::ios::binary).write(bytes.data(), 1000);
+        return p;
+    }
+    fs::path tetra_blocks() const
+    {
+        const fs::path p = dir_ / "tetra.vtk";
+        std::ofstream(p) << "# vtk DataFile Version 3.0\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 float\n"
+                            "0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n";
+        return p;
+    }
+    fs::path dir_;
+};
+
+TEST_F(CliTest, MapWritesBlocksWithTheirSeeds)
+{
+    const fs::path out = dir_ / "mapped.vtk";
+    const Outcome r = hexmap("-q " + map_args(ex("opensim_mobl_r_index_proximal.stl")) + " -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const BlockStructure mapped = io::read_blocks(out);
+    const BlockStructure templ = io::read_blocks(ex("1P_4Box_Gaus05Hypercube.vtk"));
+    EXPECT_EQ(mapped.blocks, templ.blocks);
+    EXPECT_EQ(mapped.seeds, templ.seeds);
+    std::ifstream in(out);
+    std::string first;
+    std::getline(in, first);
+    EXPECT_EQ(first, "# vtk DataFile Version 4.2");
+}
+
+TEST_F(CliTest, RefusesToOverwriteWithoutForce)
+{
+    const fs::path out = dir_ / "mapped.vtk";
+    std::ofstream(out) << "precious";
+    const Outcome r = hexmap(map_args(ex("opensim_mobl_r_index_proximal.stl")) + " -o " + out.string());
+    EXPECT_EQ(r.code, 3);
+    EXPECT_NE(r.err.find("already exists"), std::string::npos) << r.err;
+    std::ifstream in(out);
+    std::string s;
+    in >> s;
+    EXPECT_EQ(s, "precious");
+}
+
+TEST_F(CliTest, TruncatedTargetNamesTheFileAndWritesNothing)
+{
+    const fs::path bad = truncated_stl(), out = dir_ / "mapped.vtk";
+    const Outcome r = hexmap(map_args(bad.string()) + " -o " + out.string());
+    EXPECT_EQ(r.code, 3);
+    EXPECT_NE(r.err.find(bad.string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, NonHexBlocksAreRefused)
+{
+    const fs::path bad = tetra_blocks(), out = dir_ / "mapped.vtk";
+    const Outcome r = hexmap("map --blocks " + bad.string() + " --target " + ex("opensim_mobl_r_index_proximal.stl") +
+                         " -o " + out.string());
+    EXPECT_EQ(r.code, 3);
+    EXPECT_NE(r.err.find("hexahedra"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
+{
+    struct Fault {
+        const char* name;
+        std::string target;
+        int code;
+        const char* words;
+    };
+    // A target in metres instead of mm: the bundled phalanx scaled by 1/1000.
+    TriangleSurface small = io::read_surface(ex("opensim_mobl_r_index_proximal.stl"));
+    for (Vec3& p : small.points)
+        p *= 0.001;
+    const fs::path metres = dir_ / "metres.stl";
+    io::write_stl(metres, small);
+    const Fault faults[] = {
+        {"truncated", truncated_stl().string(), 3, "truncated"},
+        {"metres", metres.string(), 5, "smaller"},
+    };
+    for (const Fault& f : faults) {
+        const fs::path out = dir_ / (std::string("out_") + f.name);
+        const Outcome r = hexmap(run_args(f.target, out) + " --no-figures");
+        EXPECT_EQ(r.code, f.code) << f.name << ": " << r.err;
+        EXPECT_NE(r.err.find(f.words), std::string::npos) << f.name << ": " << r.err;
+        EXPECT_FALSE(fs::exists(out / "mesh.vtu")) << f.name;
+        EXPECT_FALSE(fs::exists(out / "report.json")) << f.name;
+        EXPECT_TRUE(fs::exists(out / "run-failed.json")) << f.name;
+    }
+    const fs::path out = dir_ / "out_tetra";
+    const Outcome r = hexmap("run --template " + tetra_blocks().string() + " --template-surface " +
+                         ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") + " --target " +
+                         ex("opensim_mobl_r_index_proximal.stl") + " -o " + out.string() + " --no-figures");
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("hexahedra"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
+}
+
+// Pixel statistics of a PNG: (number of distinct grey levels, mean).
+std::pair<int, double> png_stats(const fs::path& p, std::vector<double>* grey = nullptr)
+{
+    vtkNew<vtkPNGReader> r;
+    r->SetFileName(p.string().c_str());
+    r->Update();
+    vtkDataArray* a = r->GetOutput()->GetPointData()->GetScalars();
+    std::vector<char> seen(256, 0);
+    double sum = 0;
+    for (vtkIdType i = 0; i < a->GetNumberOfTuples(); ++i) {
+        const int g = static_cast<int>(a->GetComponent(i, 0));
+        seen[std::clamp(g, 0, 255)] = 1;
+        sum += g;
+        if (grey)
+            grey->push_back(g);
+    }
+    int distinct = 0;
+    for (char c : seen)
+        distinct += c;
+    return {distinct, sum / static_cast<double>(a->GetNumberOfTuples())};
+}
+
+TEST_F(CliTest, SlowRunOnTheBundledExample)
+{
+    const fs::path out = dir_ / "run";
+    const Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) + " --elements 4000");
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"blocks.vtk", "mesh.vtu", "mesh.inp", "report.json", "report.md"})
+        EXPECT_TRUE(fs::exists(out / f)) << f;
+    // The report's figures are those of the written mesh.
+    std::ifstream in(out / "report.json");
+    nlohmann::json rep;
+    in >> rep;
+    const HexMesh mesh = io::read_hex_mesh(out / "mesh.vtu");
+    const QualitySummary q = summarize_quality(mesh);
+    EXPECT_EQ(rep["elements"].get<size_t>(), mesh.elements.size());
+    EXPECT_NEAR(rep["quality_improved"]["scaled_jacobian"]["min"].get<double>(), q.min_scaled_jacobian, 1e-9);
+    EXPECT_EQ(rep["quality_improved"]["sj_le_0"]["count"].get<size_t>(), q.sj_nonpositive.count);
+    EXPECT_EQ(q.sj_nonpositive.count, 0u);
+    // Pictures: present, not blank, and (a) differs from (b).
+    const fs::path a = out / "figures/a_blocks_on_target.png", b = out / "figures/b_mesh_scaled_jacobian.png",
+                   c = out / "figures/c_scaled_jacobian_histogram.png";
+    if (!fs::exists(a))
+        GTEST_SKIP() << "figures were not rendered here (no display and no xvfb-run)";
+    std::vector<double> ga, gb;
+    const auto sa = png_stats(a, &ga), sb = png_stats(b, &gb), sc = png_stats(c);
+    EXPECT_GT(sa.first, 20);
+    EXPECT_GT(sb.first, 20);
+    EXPECT_GT(sc.first, 5);
+    ASSERT_EQ(ga.size(), gb.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < ga.size(); ++i)
+        differ += ga[i] != gb[i];
+    EXPECT_GT(differ, ga.size() / 20);
+}
+
+} // namespace
+} // namespace hexmap
