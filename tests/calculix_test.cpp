@@ -15,7 +15,12 @@
 #include <unistd.h>
 
 #include "fe_test_util.h"
+#include "hexmap/algorithms/pipeline.h"
+#include "hexmap/algorithms/registration.h"
+#include "hexmap/algorithms/surface_check.h"
 #include "hexmap/io/fe_export.h"
+#include "hexmap/io/io.h"
+#include "test_data.h"
 
 namespace hexmap::test {
 
@@ -292,6 +297,58 @@ TEST_F(CalculixSlow, InvertedElementsAreRejectedByCalculix)
         std::cout << "[ CCX      ] mirrored mesh, exit " << r.exit_code << ": "
                   << r.log.substr(at, r.log.find('\n', at) - at) << "\n";
     EXPECT_TRUE(r.displacement.empty());
+}
+
+// A real bone mesh: the IA-FEMesh template mapped onto the bundled phalanx, meshed and improved
+// by hexmap, exported to Abaqus, compressed along its long axis by CalculiX.
+TEST_F(CalculixSlow, MappedPhalanxMeshSolvesInCompression)
+{
+    namespace t = hexmap::test;
+    hexmap::BlockStructure blocks = hexmap::io::read_blocks(t::example_dir() / "1P_4Box_Gaus05Hypercube.vtk");
+    hexmap::TriangleSurface tsurf =
+        hexmap::io::read_surface(t::example_dir() / "iafemesh_1P-SC05030303R_hexmesh_boundary.stl");
+    hexmap::TriangleSurface target = hexmap::io::read_surface(t::example_dir() / "opensim_mobl_r_index_proximal.stl");
+    hexmap::prepare_surface(tsurf, "template surface");
+    hexmap::prepare_surface(target, "target");
+    hexmap::PipelineOptions o;
+    o.elements = 3000;
+    const hexmap::PipelineResult r = hexmap::run_pipeline(blocks, &tsurf, target, o);
+    ASSERT_EQ(r.failed_stage, hexmap::PipelineStage::none) << r.failure;
+    // Long axis along z, so the load case's ends are the bone's ends.
+    hexmap::HexMesh m = r.mesh.mesh;
+    const hexmap::PrincipalFrame f = hexmap::principal_frame(m.points);
+    hexmap::Mat3 to_local;
+    to_local.row(0) = f.axes.col(1).transpose();
+    to_local.row(1) = f.axes.col(2).transpose();
+    to_local.row(2) = f.axes.col(0).transpose(); // a cyclic permutation keeps the orientation
+    double zmin = 1e300, zmax = -1e300;
+    for (hexmap::Vec3& p : m.points) {
+        p = to_local * (p - f.centroid);
+        zmin = std::min(zmin, p.z());
+        zmax = std::max(zmax, p.z());
+    }
+    t::CalculixAxialCase c;
+    c.end_band = 1.0; // mm of each end
+    const auto run = t::run_calculix_axial(m, dir_, c);
+    if (!run.skipped.empty())
+        GTEST_SKIP() << run.skipped << ": skipped";
+    ASSERT_EQ(run.exit_code, 0) << run.log;
+    EXPECT_EQ(run.log.find("*ERROR"), std::string::npos) << run.log;
+    ASSERT_FALSE(run.displacement.empty());
+    double mean = 0;
+    for (const auto& [n, u] : run.displacement)
+        mean += u.z();
+    mean /= static_cast<double>(run.displacement.size());
+    const double length = zmax - zmin, area = r.quality_improved.total_volume / length;
+    const double estimate = std::abs(c.total_force_z) * length / (c.youngs_modulus * area);
+    std::cout << "[ CCX      ] mapped phalanx, " << m.elements.size() << " elements: loaded end u_z mean " << mean
+              << " mm, F L/(E A_mean) = " << estimate << " mm; reaction " << run.reaction.transpose() << " N\n";
+    EXPECT_LT(mean, 0.0); // compressed
+    // A bone is no prism (ends wider than the shaft, load spread over an end band): the order of
+    // magnitude is what can be asserted.
+    EXPECT_GT(-mean, estimate / 5);
+    EXPECT_LT(-mean, estimate * 5);
+    EXPECT_NEAR(run.reaction.z(), -c.total_force_z, 1e-6 * std::abs(c.total_force_z));
 }
 
 } // namespace
