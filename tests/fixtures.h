@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/surface.h"
 
@@ -54,6 +56,17 @@ inline BlockStructure make_box_blocks(int nx, int ny, int nz, const Vec3& lo, co
                                     vid(i, j + 1, k + 1)});
                 b.seeds.push_back(seed);
             }
+    return b;
+}
+
+/// A 3x3x3 box structure inside the ellipsoid (6, 5, 4) with its exterior vertices moved onto
+/// it: blocks already fitted to a smooth bone.
+inline BlockStructure blocks_on_ellipsoid(const SurfaceIndex& ellipsoid)
+{
+    BlockStructure b = make_box_blocks(3, 3, 3, Vec3(-4, -3.5, -3), Vec3(4, 3.5, 3), {4, 4, 4});
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    for (int v : t.exterior_vertices)
+        b.points[v] = ellipsoid.closest_point(b.points[v]).point;
     return b;
 }
 

@@ -59,10 +59,7 @@ TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
 {
     const TriangleSurface e = test::make_ellipsoid(6, 5, 4, 32, 64);
     const SurfaceIndex idx(e);
-    BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(-4, -3.5, -3), Vec3(4, 3.5, 3), {4, 4, 4});
-    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
-    for (int v : t.exterior_vertices)
-        b.points[v] = idx.closest_point(b.points[v]).point;
+    const BlockStructure b = test::blocks_on_ellipsoid(idx);
     MeshingResult mr = mesh_blocks(b, &idx, {});
     const double before = min_sj(mr.mesh);
     const ImproveResult r = improve_mesh(mr.mesh, idx, mr.surface_node, {});

@@ -88,10 +88,7 @@ TEST(MeshingTest, BoundaryNodesOnTheSurface)
     const TriangleSurface e = test::make_ellipsoid(6, 5, 4, 32, 64);
     const SurfaceIndex idx(e);
     // Blocks already on the ellipsoid: a 3x3x3 grid inside it, exterior vertices projected.
-    BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(-4, -3.5, -3), Vec3(4, 3.5, 3), {4, 4, 4});
-    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
-    for (int v : t.exterior_vertices)
-        b.points[v] = idx.closest_point(b.points[v]).point;
+    const BlockStructure b = test::blocks_on_ellipsoid(idx);
     const MeshingResult m = mesh_blocks(b, &idx, {});
     int boundary = 0;
     for (size_t i = 0; i < m.mesh.points.size(); ++i)

@@ -121,7 +121,10 @@ const char* vtk_cell_type_name(long long type)
     }
 }
 
-bool parse_double(std::string_view tok, double& out)
+namespace {
+
+// Whole-token number parsing, a leading '+' allowed.
+template <class T> bool parse_number(std::string_view tok, T& out)
 {
     if (!tok.empty() && tok.front() == '+')
         tok.remove_prefix(1);
@@ -132,16 +135,11 @@ bool parse_double(std::string_view tok, double& out)
     return ec == std::errc() && p == end;
 }
 
-bool parse_int(std::string_view tok, std::int64_t& out)
-{
-    if (!tok.empty() && tok.front() == '+')
-        tok.remove_prefix(1);
-    if (tok.empty())
-        return false;
-    const char* end = tok.data() + tok.size();
-    const auto [p, ec] = std::from_chars(tok.data(), end, out);
-    return ec == std::errc() && p == end;
-}
+} // namespace
+
+bool parse_double(std::string_view tok, double& out) { return parse_number(tok, out); }
+
+bool parse_int(std::string_view tok, std::int64_t& out) { return parse_number(tok, out); }
 
 namespace {
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
