@@ -7,7 +7,7 @@ DEBS := cmake g++ make libeigen3-dev libnanoflann-dev libvtk9-dev libcli11-dev n
 EXAMPLE := examples/phalanx
 DEMO_OUT ?= demo-output
 
-.PHONY: deps build demo test test-slow bench clean
+.PHONY: deps configure build demo test test-slow bench clean
 
 deps:
 	@missing=$$(for p in $(DEBS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -17,11 +17,14 @@ deps:
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
 	fi
 
-build: deps
+configure: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
+
+build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-demo: build
+demo: configure
+	cmake --build $(BUILD) -j $(JOBS) --target hexmap_cli
 	$(BUILD)/hexmap run --template $(EXAMPLE)/1P_4Box_Gaus05Hypercube.vtk \
 	  --template-surface $(EXAMPLE)/iafemesh_1P-SC05030303R_hexmesh_boundary.stl \
 	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 4000 -o $(DEMO_OUT) --force

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/registration.h"
 #include "hexmap/algorithms/seeding.h"
 #include "hexmap/algorithms/surface_check.h"
 #include "hexmap/core/errors.h"
@@ -32,6 +33,41 @@ void refuse_overwrite(const fs::path& p, bool force)
 {
     if (!force && fs::exists(p))
         throw IoError(p.string() + ": already exists (use --force to overwrite)");
+}
+
+void check_outputs(const std::vector<fs::path>& outputs, bool force)
+{
+    for (size_t i = 0; i < outputs.size(); ++i) {
+        const fs::path& p = outputs[i];
+        if (p.empty())
+            continue;
+        for (size_t j = 0; j < i; ++j)
+            if (fs::weakly_canonical(outputs[j]) == fs::weakly_canonical(p))
+                throw IoError(p.string() + ": given twice as an output");
+        const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+        if (!fs::is_directory(dir))
+            throw IoError(p.string() + ": cannot write: directory " + dir.string() + " does not exist");
+        refuse_overwrite(p, force);
+    }
+}
+
+std::string see_report(const fs::path& report)
+{
+    return report.empty() ? "(--report FILE lists them)" : "(see " + report.string() + ")";
+}
+
+void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con)
+{
+    // A template and a bone of the same kind differ in size by tens of percent, not by 20 times.
+    if (!(reg.scale > 0.05 && reg.scale < 20))
+        throw CommandError(registration_failed,
+                           "registration scaled the template by " + std::to_string(reg.scale) + ": the target is far " +
+                               (reg.scale < 1 ? "smaller" : "larger") + " than the template (are both in mm?)");
+    const double rms = std::max(reg.rms_forward, reg.rms_backward);
+    if (rms > 0.05 * target_diagonal)
+        con(MessageKind::warning, "poor registration: residual " + std::to_string(rms) + " mm is " +
+                                      std::to_string(100 * rms / target_diagonal) +
+                                      "% of the target's size; is the template for this kind of bone?");
 }
 
 void write_json(const fs::path& p, const json& j)

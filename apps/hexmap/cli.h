@@ -1,6 +1,7 @@
 #pragma once
 // Shared pieces of the hexmap command-line tool: console output, exit codes, loading inputs
 // with their checks, and writing reports.
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/algorithms/fidelity.h"
+#include "hexmap/algorithms/registration.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 #include "hexmap/core/surface.h"
@@ -60,8 +62,32 @@ void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>
 void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
+/// Accepts a finite number > 0 (an element size in mm, an element count).
+inline CLI::Validator positive()
+{
+    return CLI::Validator(
+        [](std::string& v) -> std::string {
+            try {
+                size_t used = 0;
+                const double x = std::stod(v, &used);
+                if (used == v.size() && std::isfinite(x) && x > 0)
+                    return {};
+            } catch (const std::exception&) {
+            }
+            return "must be a positive number, got '" + v + "'";
+        },
+        "POSITIVE");
+}
+
 /// Throws IoError when `p` exists and overwriting was not asked for.
 void refuse_overwrite(const fs::path& p, bool force);
+/// Checks output paths before any work: distinct, in existing directories, not overwriting
+/// without `force` (empty paths are skipped). \throw IoError naming the path.
+void check_outputs(const std::vector<fs::path>& outputs, bool force);
+/// "(see R)" when a report file is written, else a hint to ask for one.
+std::string see_report(const fs::path& report);
+/// Refuses a registration whose scale says the units differ, warns about a poor fit.
+void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con);
 /// Writes JSON through a temporary file.
 void write_json(const fs::path& p, const json& j);
 /// Reads and checks a surface; warnings go to the console; figures into `report` if given.

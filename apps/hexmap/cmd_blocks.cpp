@@ -56,12 +56,13 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
 {
     auto a = std::make_shared<BlocksArgs>();
     CLI::App* c = app.add_subcommand("blocks", "make a building-block template for a bone that has none");
-    c->add_option("surface", a->surface, "bone surface (.stl .obj .ply .vtk .vtp), mm")->required()->check(CLI::ExistingFile);
+    c->add_option("surface", a->surface, "bone surface (.stl .obj .ply .vtk .vtp), mm")->required();
     c->add_option("--kind", a->kind, "box: one block; ogrid: slabs along the long axis, each a centre block and four around")
         ->check(CLI::IsMember({"box", "ogrid"}))
         ->capture_default_str();
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
-    c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: diagonal/60, box diagonal/30)");
+    c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: diagonal/60, box diagonal/30)")
+        ->check(positive());
     c->add_option("-o,--output", a->output, "template (.vtk legacy 4.2 or .vtu)")->required();
     c->add_flag("-f,--force", a->force, "overwrite an existing output file");
     out.push_back({c, [a, &con] { return run_blocks(*a, con); }});

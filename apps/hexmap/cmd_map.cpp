@@ -30,9 +30,7 @@ json transform_json(const AffineTransform& t)
 
 int run_map(const MapArgs& a, const Console& con)
 {
-    refuse_overwrite(a.output, a.force);
-    if (!a.report.empty())
-        refuse_overwrite(a.report, a.force);
+    check_outputs({a.output, a.report}, a.force);
     json report;
     report["hexmap_version"] = hexmap::version;
     report["units"] = "mm";
@@ -53,6 +51,7 @@ int run_map(const MapArgs& a, const Console& con)
         map_blocks(blocks, target, a.template_surface.empty() ? nullptr : &tsurf, o, con.callback());
 
     const auto& reg = r.registration;
+    check_registration(reg, r.target_diagonal, con);
     report["registration"] = {{"mode", a.mode},
                               {"surface_to_surface", r.surface_to_surface},
                               {"transform", transform_json(reg.transform)},
@@ -88,10 +87,15 @@ int run_map(const MapArgs& a, const Console& con)
     }
     report["timings_s"]["total"] = total;
 
+    if (!a.report.empty()) // written even when a goal is missed: it says where
+        write_json(a.report, report);
+    if (!reg.converged)
+        con(MessageKind::warning, "registration did not converge within its iteration limit");
+    if (!r.inverted_blocks.empty())
+        throw CommandError(goal_missed, std::to_string(r.inverted_blocks.size()) +
+                                            " block(s) are inverted after mapping " + see_report(a.report));
     con(MessageKind::stage, "write");
     io::write_blocks(a.output, r.blocks);
-    if (!a.report.empty())
-        write_json(a.report, report);
 
     if (!con.quiet) {
         std::printf("registration  %s, %s, rms %.3f / %.3f mm (source->target / target->source), scale %.3f, %s\n",
@@ -108,11 +112,6 @@ int run_map(const MapArgs& a, const Console& con)
         std::printf("wrote         %s%s%s\n", a.output.string().c_str(), a.report.empty() ? "" : ", ",
                     a.report.string().c_str());
     }
-    if (!reg.converged)
-        con(MessageKind::warning, "registration did not converge within its iteration limit");
-    if (!r.inverted_blocks.empty())
-        throw CommandError(goal_missed, std::to_string(r.inverted_blocks.size()) +
-                                            " block(s) are inverted after mapping (see the report)");
     return ok;
 }
 
@@ -123,20 +122,18 @@ void add_map_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     auto a = std::make_shared<MapArgs>();
     CLI::App* c = app.add_subcommand("map", "map a template building-block structure onto a target bone surface");
     c->add_option("--blocks", a->blocks, "template building blocks (.vtk legacy or .vtu, hexahedra)")
-        ->required()
-        ->check(CLI::ExistingFile);
+        ->required();
     c->add_option("--target", a->target, "target bone surface (.stl .obj .ply .vtk .vtp), mm")
-        ->required()
-        ->check(CLI::ExistingFile);
+        ->required();
     c->add_option("--template-surface", a->template_surface,
-                  "the bone surface the template was built on (registration then goes surface to surface)")
-        ->check(CLI::ExistingFile);
+                  "the bone surface the template was built on (registration then goes surface to surface)");
     c->add_option("--mode", a->mode, "registration transform")
         ->check(CLI::IsMember({"rigid", "similarity", "affine"}))
         ->capture_default_str();
     c->add_option("--steps", a->steps, "displacement-mapping steps N")->check(CLI::Range(1, 1000))->capture_default_str();
     c->add_option("--element-size", a->element_size,
-                  "element size in mm for seeds when the template has no Mesh_Seed (default: diagonal/40)");
+                  "element size in mm for seeds when the template has no Mesh_Seed (default: diagonal/40)")
+        ->check(positive());
     c->add_flag("--no-enclose", a->no_enclose, "skip the enclose step");
     c->add_flag("--reorder-blocks", a->reorder, "turn wholly inside-out template blocks into VTK order");
     c->add_option("-o,--output", a->output, "mapped blocks (.vtk legacy 4.2 or .vtu), Mesh_Seed kept")->required();

@@ -27,7 +27,8 @@ struct MeshArgs {
     std::vector<fs::path> outputs;
     double element_size = 0;
     long long elements = 0;
-    bool fix_seeds = false, improve = false, reduced = false, force = false, no_fit = false, no_pillow = false;
+    bool fix_seeds = false, no_improve = false, allow_inverted = false, reduced = false, force = false, no_fit = false,
+         no_pillow = false;
     std::string projection = "closest";
     double target_min_sj = 0.5;
 };
@@ -44,13 +45,12 @@ void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, co
 
 int run_mesh(const MeshArgs& a, const Console& con)
 {
-    for (const fs::path& p : a.outputs) {
+    for (const fs::path& p : a.outputs)
         if (!io::is_mesh_format(p))
             throw IoError(p.string() + ": unknown mesh format (use .vtu, .vtk, .inp, .feb or .msh)");
-        refuse_overwrite(p, a.force);
-    }
-    if (!a.report.empty())
-        refuse_overwrite(a.report, a.force);
+    std::vector<fs::path> all = a.outputs;
+    all.push_back(a.report);
+    check_outputs(all, a.force);
     json report;
     report["hexmap_version"] = hexmap::version;
     report["units"] = "mm";
@@ -95,7 +95,7 @@ int run_mesh(const MeshArgs& a, const Console& con)
     std::vector<QualitySummary> qs{q0};
     double t_improve = 0;
     ImproveResult ir;
-    if (a.improve) {
+    if (!a.no_improve) {
         con(MessageKind::stage, "improve");
         const auto t1 = std::chrono::steady_clock::now();
         ImproveOptions io;
@@ -110,7 +110,8 @@ int run_mesh(const MeshArgs& a, const Console& con)
                                  {"kept_input", ir.kept_input},
                                  {"sweeps", ir.optimization.sweeps},
                                  {"moves", ir.optimization.moves},
-                                 {"elements_below_goal", ir.below_goal}};
+                                 {"elements_below_goal_count", ir.below_goal_count},
+                                 {"worst_elements_below_goal", ir.below_goal}};
     }
     const SurfaceFidelity fid = surface_fidelity(m.mesh, index);
     report["fidelity"] = fidelity_json(fid);
@@ -118,29 +119,32 @@ int run_mesh(const MeshArgs& a, const Console& con)
     report["nodes"] = m.mesh.points.size();
     report["elements"] = m.mesh.elements.size();
 
+    const QualitySummary& last = qs.back();
+    if (!a.report.empty()) // written even when a goal is missed: it says where
+        write_json(a.report, report);
+    if (last.sj_nonpositive.count > 0 && !a.allow_inverted)
+        throw CommandError(goal_missed, std::to_string(last.sj_nonpositive.count) +
+                                            " element(s) are inverted (scaled Jacobian <= 0)" +
+                                            (a.no_improve ? "" : " after improvement") +
+                                            "; no mesh written (--allow-inverted writes it anyway) " +
+                                            see_report(a.report));
     con(MessageKind::stage, "write");
     write_outputs(a.outputs, m.mesh, m.surface_node, a.reduced);
-    if (!a.report.empty())
-        write_json(a.report, report);
     if (!con.quiet) {
         std::vector<const SurfaceFidelity*> f(qs.size(), nullptr);
         f.back() = &fid;
         std::printf("%zu nodes, %zu elements; meshing %.3f s%s\n", m.mesh.points.size(), m.mesh.elements.size(), t_mesh,
-                    a.improve ? (", improvement " + std::to_string(t_improve) + " s").c_str() : "");
+                    a.no_improve ? "" : (", improvement " + std::to_string(t_improve) + " s").c_str());
         std::printf("%s", quality_table(names, qs, f).c_str());
         for (const fs::path& p : a.outputs)
             std::printf("wrote %s\n", p.string().c_str());
     }
-    const QualitySummary& last = qs.back();
-    if (last.sj_nonpositive.count > 0) {
-        const std::string msg = std::to_string(last.sj_nonpositive.count) + " element(s) are inverted (scaled Jacobian <= 0)";
-        if (a.improve)
-            throw CommandError(goal_missed, msg + " after improvement (see the report for where)");
-        con(MessageKind::warning, msg + "; --improve untangles them");
-    }
-    if (a.improve && !ir.goal_reached)
+    if (last.sj_nonpositive.count > 0)
+        con(MessageKind::warning, std::to_string(last.sj_nonpositive.count) + " inverted element(s) written as asked");
+    if (!a.no_improve && !ir.goal_reached)
         con(MessageKind::warning, "improvement did not reach min scaled Jacobian " + std::to_string(a.target_min_sj) +
-                                      " (" + std::to_string(ir.below_goal.size()) + " element(s) below; see the report)");
+                                      " (" + std::to_string(ir.below_goal_count) + " element(s) below) " +
+                                      see_report(a.report));
     return ok;
 }
 
@@ -194,9 +198,7 @@ int run_improve(const ImproveArgs& a, const Console& con)
 {
     if (!io::is_mesh_format(a.output))
         throw IoError(a.output.string() + ": unknown mesh format (use .vtu, .vtk, .inp, .feb or .msh)");
-    refuse_overwrite(a.output, a.force);
-    if (!a.report.empty())
-        refuse_overwrite(a.report, a.force);
+    check_outputs({a.output, a.report}, a.force);
     con(MessageKind::stage, "read");
     HexMesh mesh = io::read_hex_mesh(a.mesh);
     const TriangleSurface surface = load_surface(a.surface, con, nullptr);
@@ -210,6 +212,12 @@ int run_improve(const ImproveArgs& a, const Console& con)
     const double t = seconds_since(t0);
     const QualitySummary q1 = summarize_quality(mesh);
     const SurfaceFidelity fid = surface_fidelity(mesh, index);
+    if (q1.sj_nonpositive.count > 0) {
+        if (!a.report.empty())
+            write_json(a.report, {{"before", quality_json(q0)}, {"after", quality_json(q1)}, {"goal_reached", false}});
+        throw CommandError(goal_missed, std::to_string(q1.sj_nonpositive.count) +
+                                            " element(s) are still inverted; no mesh written " + see_report(a.report));
+    }
     con(MessageKind::stage, "write");
     io::write_hex_mesh(a.output, mesh);
     if (!a.report.empty())
@@ -219,17 +227,18 @@ int run_improve(const ImproveArgs& a, const Console& con)
                               {"fidelity", fidelity_json(fid)},
                               {"goal_reached", r.goal_reached},
                               {"kept_input", r.kept_input},
-                              {"elements_below_goal", r.below_goal},
+                              {"elements_below_goal_count", r.below_goal_count},
+                              {"worst_elements_below_goal", r.below_goal},
                               {"seconds", t}});
     if (!con.quiet) {
         std::printf("improvement %.3f s, goal min SJ %.2f %s\n", t, a.target_min_sj, r.goal_reached ? "reached" : "NOT reached");
         std::printf("%s", quality_table({"before", "after"}, {q0, q1}, {nullptr, &fid}).c_str());
         std::printf("wrote %s\n", a.output.string().c_str());
     }
-    if (q1.sj_nonpositive.count > 0)
-        throw CommandError(goal_missed, std::to_string(q1.sj_nonpositive.count) + " element(s) are still inverted");
+
     if (!r.goal_reached)
-        con(MessageKind::warning, std::to_string(r.below_goal.size()) + " element(s) remain below the goal (see the report)");
+        con(MessageKind::warning, std::to_string(r.below_goal_count) + " element(s) remain below the goal " +
+                                      see_report(a.report));
     return ok;
 }
 
@@ -240,11 +249,10 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
     auto a = std::make_shared<MeshArgs>();
     CLI::App* c = app.add_subcommand("mesh", "mesh a building-block structure into an all-hex FE mesh on a surface");
     c->add_option("--blocks", a->blocks, "building blocks (.vtk legacy or .vtu), e.g. the output of `hexmap map`")
-        ->required()
-        ->check(CLI::ExistingFile);
-    c->add_option("--surface", a->surface, "bone surface the mesh boundary goes onto, mm")->required()->check(CLI::ExistingFile);
-    auto* es = c->add_option("--element-size", a->element_size, "element size in mm (seeds from it)");
-    auto* ne = c->add_option("--elements", a->elements, "about this many elements in total");
+        ->required();
+    c->add_option("--surface", a->surface, "bone surface the mesh boundary goes onto, mm")->required();
+    auto* es = c->add_option("--element-size", a->element_size, "element size in mm (seeds from it)")->check(positive());
+    auto* ne = c->add_option("--elements", a->elements, "about this many elements (before the pillow layer)")->check(positive());
     es->excludes(ne);
     c->add_flag("--no-fit", a->no_fit,
                 "mesh the blocks as they are (default: first fit their exterior vertices onto the surface, interior by spline)");
@@ -255,7 +263,9 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
     c->add_option("--projection", a->projection, "how boundary nodes go onto the surface")
         ->check(CLI::IsMember({"closest", "normal", "none"}))
         ->capture_default_str();
-    c->add_flag("--improve", a->improve, "untangle and optimise after meshing (boundary kept on the surface)");
+    c->add_flag("--no-improve", a->no_improve,
+                "skip untangling and optimisation after meshing (default: improve, boundary kept on the surface)");
+    c->add_flag("--allow-inverted", a->allow_inverted, "write the mesh even if elements are inverted");
     c->add_option("--target-min-sj", a->target_min_sj, "improvement goal for the minimum scaled Jacobian")
         ->check(CLI::Range(0.0, 0.99))
         ->capture_default_str();
@@ -270,8 +280,8 @@ void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>
 {
     auto a = std::make_shared<QualityArgs>();
     CLI::App* c = app.add_subcommand("quality", "quality of hex meshes (Verdict's definitions), side by side");
-    c->add_option("mesh", a->meshes, "hex mesh file(s) (.vtk legacy or .vtu)")->required()->check(CLI::ExistingFile);
-    c->add_option("--surface", a->surface, "bone surface for fidelity figures, mm")->check(CLI::ExistingFile);
+    c->add_option("mesh", a->meshes, "hex mesh file(s) (.vtk legacy or .vtu)")->required();
+    c->add_option("--surface", a->surface, "bone surface for fidelity figures, mm");
     c->add_flag("--json", a->json_out, "print JSON instead of a table");
     out.push_back({c, [a, &con] { return run_quality(*a, con); }});
 }
@@ -280,8 +290,8 @@ void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>
 {
     auto a = std::make_shared<ImproveArgs>();
     CLI::App* c = app.add_subcommand("improve", "untangle and optimise a hex mesh, boundary nodes kept on the surface");
-    c->add_option("mesh", a->mesh, "hex mesh (.vtk legacy or .vtu)")->required()->check(CLI::ExistingFile);
-    c->add_option("--surface", a->surface, "bone surface, mm")->required()->check(CLI::ExistingFile);
+    c->add_option("mesh", a->mesh, "hex mesh (.vtk legacy or .vtu)")->required();
+    c->add_option("--surface", a->surface, "bone surface, mm")->required();
     c->add_option("--target-min-sj", a->target_min_sj, "goal for the minimum scaled Jacobian")
         ->check(CLI::Range(0.0, 0.99))
         ->capture_default_str();

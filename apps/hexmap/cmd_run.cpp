@@ -300,14 +300,13 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
 {
     auto a = std::make_shared<RunArgs>();
     CLI::App* c = app.add_subcommand("run", "template + subject surface -> mapped blocks, FE mesh, report and pictures");
-    c->add_option("--template", a->templ, "template building blocks (.vtk or .vtu)")->required()->check(CLI::ExistingFile);
+    c->add_option("--template", a->templ, "template building blocks (.vtk or .vtu)")->required();
     c->add_option("--template-surface", a->template_surface, "the bone surface the template was made on")
-        ->required()
-        ->check(CLI::ExistingFile);
-    c->add_option("--target", a->target, "the subject's bone surface, mm")->required()->check(CLI::ExistingFile);
+        ->required();
+    c->add_option("--target", a->target, "the subject's bone surface, mm")->required();
     c->add_option("-o,--output", a->outdir, "output directory")->required();
-    auto* es = c->add_option("--element-size", a->element_size, "element size in mm");
-    auto* ne = c->add_option("--elements", a->elements, "about this many elements (before the pillow layer)");
+    auto* es = c->add_option("--element-size", a->element_size, "element size in mm")->check(positive());
+    auto* ne = c->add_option("--elements", a->elements, "about this many elements (before the pillow layer)")->check(positive());
     es->excludes(ne);
     c->add_option("--mode", a->mode, "registration transform")
         ->check(CLI::IsMember({"rigid", "similarity", "affine"}))
@@ -321,10 +320,10 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
 
     auto f = std::make_shared<FiguresArgs>();
     CLI::App* fc = app.add_subcommand("figures", "pictures of a run's outputs (needs a display or xvfb-run)");
-    fc->add_option("--target", f->target, "bone surface")->required()->check(CLI::ExistingFile);
-    fc->add_option("--blocks", f->blocks, "mapped blocks")->required()->check(CLI::ExistingFile);
-    fc->add_option("--mesh", f->mesh, "mesh (.vtu or .vtk)")->required()->check(CLI::ExistingFile);
-    fc->add_option("--report", f->report, "report.json of the run (histograms)")->required()->check(CLI::ExistingFile);
+    fc->add_option("--target", f->target, "bone surface")->required();
+    fc->add_option("--blocks", f->blocks, "mapped blocks")->required();
+    fc->add_option("--mesh", f->mesh, "mesh (.vtu or .vtk)")->required();
+    fc->add_option("--report", f->report, "report.json of the run (histograms)")->required();
     fc->add_option("-o,--output", f->output, "directory for the PNGs")->required();
     out.push_back({fc, [f, &con] { return run_figures(*f, con); }});
 }

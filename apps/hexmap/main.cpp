@@ -12,7 +12,7 @@ int main(int argc, char** argv)
     app.set_version_flag("--version", std::string(hexmap::version));
     app.require_subcommand(1);
     Console con;
-    app.add_flag("-q,--quiet", con.quiet, "print only results, warnings and errors");
+    app.add_flag("-q,--quiet", con.quiet, "print only warnings and errors");
     std::vector<Command> commands;
     add_map_command(app, con, commands);
     add_mesh_command(app, con, commands);

@@ -6,6 +6,8 @@
 #include "hexmap/core/errors.h"
 #include "hexmap/core/hex.h"
 
+#include <tbb/parallel_for.h>
+
 namespace hexmap {
 
 namespace {
@@ -62,6 +64,25 @@ public:
         for (auto& nb : edge_neighbours_) {
             std::sort(nb.begin(), nb.end());
             nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+        }
+        // Greedy colouring: no two vertices of a colour share a hex.
+        std::vector<int> colour(p.size(), -1);
+        for (size_t v = 0; v < p.size(); ++v) {
+            std::vector<char> used;
+            for (int e : incident_[v])
+                for (int u : h[e])
+                    if (colour[u] >= 0) {
+                        if (static_cast<size_t>(colour[u]) >= used.size())
+                            used.resize(colour[u] + 1, 0);
+                        used[colour[u]] = 1;
+                    }
+            int c = 0;
+            while (c < static_cast<int>(used.size()) && used[c])
+                ++c;
+            colour[v] = c;
+            if (c >= static_cast<int>(colour_groups_.size()))
+                colour_groups_.resize(c + 1);
+            colour_groups_[c].push_back(static_cast<int>(v));
         }
         start_edge_.resize(p.size());
         for (size_t v = 0; v < p.size(); ++v)
@@ -227,9 +248,18 @@ public:
             if (!mark_bad())
                 break;
             int moved = 0;
-            std::vector<char> next_dirty(pts_.size(), 0);
+            std::vector<char> next_dirty(pts_.size(), 0), did_move(pts_.size(), 0);
+            // Vertices of one colour share no hex, so they move independently (in parallel, with
+            // the same result as one after the other); the colours go in a fixed order.
+            for (const std::vector<int>& group : colour_groups_) {
+                tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
+                    const int v = group[i];
+                    if (active[v] && dirty[v])
+                        did_move[v] = improve(v) ? 1 : 0;
+                });
+            }
             for (int v = 0; v < static_cast<int>(pts_.size()); ++v)
-                if (active[v] && dirty[v] && improve(v)) {
+                if (did_move[v]) {
                     ++moved;
                     // The vertex and everything sharing a hex with it may now move again.
                     for (int e : incident_[v])
@@ -288,6 +318,7 @@ private:
     bool scaled_energy_ = false;
     std::vector<double> start_edge_; // shortest edge at each vertex before optimisation, mm
     std::vector<std::vector<int>> edge_neighbours_;
+    std::vector<std::vector<int>> colour_groups_; // vertex ids per colour, ascending
 };
 
 } // namespace

@@ -69,6 +69,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             bad.emplace_back(q, e);
     }
     std::sort(bad.begin(), bad.end());
+    r.below_goal_count = static_cast<int>(bad.size());
     for (size_t i = 0; i < bad.size() && i < 100; ++i)
         r.below_goal.push_back(bad[i].second);
     return r;

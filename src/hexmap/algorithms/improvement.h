@@ -30,7 +30,8 @@ struct ImproveResult {
     bool goal_reached = false; ///< min_sj_after >= target_min_sj
     bool kept_input = false;   ///< the result was worse than the input, so the input was returned
     HexOptimizationResult optimization;
-    std::vector<int> below_goal; ///< elements still below the goal (at most 100, worst first)
+    int below_goal_count = 0;    ///< elements still below the goal
+    std::vector<int> below_goal; ///< the worst of them (at most 100, worst first)
 };
 
 /// Improves `mesh` in place. `surface_nodes` (one flag per node, may be empty) marks the nodes

@@ -180,6 +180,10 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
         for (int c = 0; c < 3; ++c)
             if (blocks.seeds[b][c] < 2)
                 throw InvalidInput("seed of block " + std::to_string(b) + " is below 2");
+    if (element_count(blocks.seeds) > options.max_elements)
+        throw InvalidInput("the seeds ask for " + std::to_string(element_count(blocks.seeds)) +
+                           " elements, more than the limit of " + std::to_string(options.max_elements) +
+                           " (use a larger element size)");
     const auto conflicts = seed_conflicts(blocks.blocks, blocks.seeds);
     if (!conflicts.empty()) {
         const auto& c = conflicts.front();

@@ -39,6 +39,7 @@ struct MeshingOptions {
     Projection projection = Projection::closest_point;
     InteriorPlacement interior = InteriorPlacement::harmonic;
     int harmonic_sweeps = 400; ///< at most; stops earlier when the field settles
+    long long max_elements = 5'000'000; ///< refuse seeds asking for more (memory guard)
 };
 
 /// Outcome of mesh_blocks.
