@@ -2,6 +2,7 @@
 // format parsed back (counts, node order, sets, face labels, orientation), meshio read-back, and
 // failures that leave no file behind.
 #include "hexmap/io/fe_export.h"
+#include "hexmap/io/mesh_io.h"
 
 #include <algorithm>
 #include <array>
@@ -626,16 +627,16 @@ TEST_F(FeExport, MirroredMeshReadsBackWithNegativeVolumes)
     }
 }
 
-TEST_F(FeExport, MeshioReadsAbaqusAndGmshWithTheSameCounts)
+TEST_F(FeExport, MeshioReadsAbaqusGmshAndVtuWithTheSameCounts)
 {
     int status = 0;
     const std::string probe = hexmap::test::run_command("/usr/bin/python3 -c 'import meshio' 2>&1", status);
     if (status != 0)
         GTEST_SKIP() << "python3-meshio is not importable (" << probe << "): skipped";
     const HexMesh m = small_mesh();
-    for (const char* name : {"grid.inp", "grid.msh"}) {
+    for (const char* name : {"grid.inp", "grid.msh", "grid.vtu"}) {
         const fs::path p = dir_ / name;
-        hexmap::io::write_fe_mesh(p, m);
+        hexmap::io::write_hex_mesh(p, m);
         const std::string out = hexmap::test::run_command(
             "/usr/bin/python3 -c \"import sys, meshio; m = meshio.read(sys.argv[1]); "
             "print(len(m.points), sum(len(c.data) for c in m.cells), ','.join(sorted({c.type for c in m.cells})))\" '" +
