@@ -38,6 +38,9 @@ int run_blocks(const BlocksArgs& a, const Console& con)
     MapOptions mo;
     mo.register_first = false;
     const MapResult r = map_blocks(raw, s, nullptr, mo, con.callback());
+    if (!r.inverted_blocks.empty())
+        throw CommandError(goal_missed, "the template has " + std::to_string(r.inverted_blocks.size()) +
+                                            " inverted block(s) after fitting it to its bone; try another --slabs; nothing written");
     con(MessageKind::stage, "write");
     io::write_blocks(a.output, r.blocks);
     if (!con.quiet)
@@ -45,8 +48,6 @@ int run_blocks(const BlocksArgs& a, const Console& con)
                     "wrote         %s\n",
                     r.blocks.blocks.size(), a.kind.c_str(), element_count(r.blocks.seeds), r.min_scaled_jacobian,
                     r.inverted_blocks.size(), a.output.string().c_str());
-    if (!r.inverted_blocks.empty())
-        throw CommandError(goal_missed, "the template has inverted blocks");
     return ok;
 }
 

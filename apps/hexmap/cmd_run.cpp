@@ -200,6 +200,8 @@ int run_run(const RunArgs& a, const Console& con)
     }
 
     std::vector<std::string> verdict;
+    if (!r.map.registration.converged)
+        con(MessageKind::warning, "registration stopped at its iteration limit before meeting its tolerance");
     if (r.quality_improved.min_scaled_jacobian < a.goal_min_sj)
         verdict.push_back("minimum scaled Jacobian " + std::to_string(r.quality_improved.min_scaled_jacobian) +
                           " < " + std::to_string(a.goal_min_sj) + " (worst element " +

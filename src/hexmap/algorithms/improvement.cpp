@@ -45,6 +45,37 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             if (options.project_boundary)
                 mesh.points[i] = surface.closest_point(mesh.points[i]).point;
         }
+    // Coverage relaxation (Lloyd steps on the surface), each surface vertex weighted by a third
+    // of the area of its triangles.
+    const TriangleSurface& surf = surface.surface();
+    std::vector<double> weight(surf.points.size(), 0.0);
+    for (int f = 0; f < static_cast<int>(surf.triangles.size()); ++f)
+        for (int v : surf.triangles[f])
+            weight[v] += triangle_normal(surf, f).norm() / 6.0;
+    std::vector<int> boundary;
+    for (size_t i = 0; i < on.size(); ++i)
+        if (on[i])
+            boundary.push_back(static_cast<int>(i));
+    for (int pass = 0; pass < options.coverage_passes && !boundary.empty(); ++pass) {
+        std::vector<Vec3> bp;
+        for (int i : boundary)
+            bp.push_back(mesh.points[i]);
+        const PointIndex nearest(bp);
+        std::vector<Vec3> sum(boundary.size(), Vec3::Zero());
+        std::vector<double> mass(boundary.size(), 0.0);
+        for (size_t v = 0; v < surf.points.size(); ++v) {
+            if (weight[v] <= 0)
+                continue;
+            const int k = nearest.nearest(surf.points[v]);
+            sum[k] += weight[v] * surf.points[v];
+            mass[k] += weight[v];
+        }
+        for (size_t k = 0; k < boundary.size(); ++k)
+            if (mass[k] > 0) {
+                const Vec3 target = sum[k] / mass[k];
+                mesh.points[boundary[k]] = surface.closest_point(0.5 * (bp[k] + target)).point;
+            }
+    }
     int inv = 0;
     min_and_inverted(mesh, r.min_sj_before, inv);
     report(progress, MessageKind::info,

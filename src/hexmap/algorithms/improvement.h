@@ -18,6 +18,10 @@ struct ImproveOptions {
     double target_min_sj = 0.5; ///< goal for the minimum scaled Jacobian, [0, 1)
     int max_sweeps = 300;       ///< passes over the vertices of elements below the goal
     bool project_boundary = true; ///< first move boundary nodes onto the surface (closest point)
+    /// Passes of surface coverage relaxation: each boundary node moves (on the surface) halfway
+    /// to the area centroid of the surface points nearer to it than to any other boundary node
+    /// (a Lloyd step on the surface), so parts of the bone that no node reached pull nodes in.
+    int coverage_passes = 8;
 };
 
 /// Outcome of improve_mesh.

@@ -32,9 +32,13 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
                         " than the template (are both in mm?)";
             return r;
         }
-        if (!reg.converged) {
+        // Not meeting the convergence tolerance within the iteration limit is no failure by
+        // itself (ICP creeps along long bones); a residual that is a large part of the bone is.
+        const double rms = std::max(reg.rms_forward, reg.rms_backward), diag = bounding_box(target).diagonal();
+        if (rms > options.max_residual_fraction * diag) {
             r.failed_stage = PipelineStage::registration;
-            r.failure = "registration did not converge in " + std::to_string(reg.iterations) + " iterations";
+            r.failure = "registration left a residual of " + std::to_string(rms) + " mm, " +
+                        std::to_string(100 * rms / diag) + "% of the target's size: the template does not fit this bone";
             return r;
         }
     }

@@ -22,6 +22,8 @@ struct PipelineOptions {
     MeshingOptions meshing;
     ImproveOptions improve;
     double min_plausible_scale = 0.05; ///< registration scales outside [min, 1/min] are refused
+    /// Registration residuals (RMS, either way) above this fraction of the target's diagonal are refused.
+    double max_residual_fraction = 0.1;
 };
 
 /// Which stage a pipeline failure belongs to.
@@ -41,7 +43,7 @@ struct PipelineResult {
 };
 
 /// Runs map -> pillow -> seed -> mesh -> improve -> quality for one target. Goals: registration
-/// converged with a plausible scale, no inverted block, no inverted element after improvement.
+/// with a plausible scale and residual, no inverted block, no inverted element after improvement.
 /// A missed goal stops the chain and is reported in the result (not thrown).
 /// \throw InvalidInput for unusable inputs.
 PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface* template_surface,
