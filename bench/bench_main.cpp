@@ -9,10 +9,7 @@
 #include <vector>
 
 #include "hexmap/algorithms/block_templates.h"
-#include "hexmap/algorithms/improvement.h"
-#include "hexmap/algorithms/meshing.h"
-#include "hexmap/algorithms/quality.h"
-#include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/pipeline.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/surface_check.h"
 #include "hexmap/io/io.h"
@@ -57,41 +54,25 @@ void bench_map(const std::string& name, const hexmap::BlockStructure& blocks, co
                 last.inverted_blocks.size(), last.max_exterior_distance);
 }
 
-double seconds(std::chrono::steady_clock::time_point t0)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
-// Seeding + meshing + quality of mapped blocks, then improvement.
-void bench_mesh(const std::string& name, const hexmap::BlockStructure& mapped, const hexmap::TriangleSurface& target,
-                long long elements, int runs)
+// The whole chain (map, pillow, seeding, meshing, quality, improvement) as `hexmap run` does it.
+void bench_pipeline(const std::string& name, const hexmap::BlockStructure& blocks, const hexmap::TriangleSurface& tsurf,
+                    const hexmap::TriangleSurface& target, long long elements)
 {
-    std::vector<double> t_seed, t_mesh, t_quality, t_improve;
-    hexmap::QualitySummary q0, q1;
-    const hexmap::SurfaceIndex index(target);
-    for (int i = 0; i < runs; ++i) {
-        hexmap::BlockStructure b = mapped;
-        auto t0 = std::chrono::steady_clock::now();
-        b.seeds = hexmap::seeds_for_element_count(b, elements);
-        t_seed.push_back(seconds(t0));
-        t0 = std::chrono::steady_clock::now();
-        hexmap::MeshingResult m = hexmap::mesh_blocks(b, &index, {});
-        t_mesh.push_back(seconds(t0));
-        t0 = std::chrono::steady_clock::now();
-        q0 = hexmap::summarize_quality(m.mesh);
-        t_quality.push_back(seconds(t0));
-        if (i == 0) { // improvement is slow: once
-            t0 = std::chrono::steady_clock::now();
-            hexmap::improve_mesh(m.mesh, index, m.surface_node, {});
-            t_improve.push_back(seconds(t0));
-            q1 = hexmap::summarize_quality(m.mesh);
-        }
+    hexmap::PipelineOptions o;
+    o.elements = elements;
+    const hexmap::PipelineResult r = hexmap::run_pipeline(blocks, &tsurf, target, o);
+    std::printf("%-28s elements %6zu |", name.c_str(), r.mesh.mesh.elements.size());
+    double total = 0;
+    for (const auto& t : r.timings) {
+        std::printf(" %s %.3f", t.stage.c_str(), t.seconds);
+        total += t.seconds;
     }
-    std::printf("%-28s elements %6zu  seeding %.3f  meshing %.3f  quality %.3f  (sum %.3f s) | improvement %.2f s"
-                " | min SJ %.3f -> %.3f, SJ<=0 %zu -> %zu\n",
-                name.c_str(), q0.elements, median(t_seed), median(t_mesh), median(t_quality),
-                median(t_seed) + median(t_mesh) + median(t_quality), t_improve[0], q0.min_scaled_jacobian,
-                q1.min_scaled_jacobian, q0.sj_nonpositive.count, q1.sj_nonpositive.count);
+    std::printf(" | total %.2f s | min SJ %.3f -> %.3f, SJ<=0 %zu -> %zu, surface->mesh mean %.3f max %.3f mm%s\n",
+                total, r.quality_meshed.min_scaled_jacobian, r.quality_improved.min_scaled_jacobian,
+                r.quality_meshed.sj_nonpositive.count, r.quality_improved.sj_nonpositive.count,
+                r.fidelity.surface_to_mesh.mean, r.fidelity.surface_to_mesh.max,
+                r.failed_stage == hexmap::PipelineStage::none ? "" : (" | FAILED: " + r.failure).c_str());
 }
 
 } // namespace
@@ -104,10 +85,14 @@ int main()
     const auto blocks = hexmap::io::read_blocks(example / "1P_4Box_Gaus05Hypercube.vtk");
     const auto tsurf = load(example / "iafemesh_1P-SC05030303R_hexmesh_boundary.stl");
     std::vector<std::pair<std::string, hexmap::MapResult>> mapped;
+    std::vector<hexmap::BlockStructure> templates;
+    std::vector<hexmap::TriangleSurface> template_surfaces;
     auto run_map = [&](const std::string& name, const hexmap::BlockStructure& b, const hexmap::TriangleSurface& ts,
                        const hexmap::TriangleSurface& target) {
         bench_map(name, b, ts, target, runs);
         mapped.emplace_back(name, hexmap::map_blocks(b, target, &ts, {}));
+        templates.push_back(b);
+        template_surfaces.push_back(ts);
     };
     std::vector<hexmap::TriangleSurface> targets;
     for (const char* t : {"phalanx/opensim_mobl_r_index_proximal.stl", "phalanx/opensim_mobl_r_index_distal.stl"}) {
@@ -122,7 +107,9 @@ int main()
     if (fs::exists(fa) && fs::exists(fb)) {
         const auto femur_a = load(fa);
         targets.push_back(load(fb));
-        const auto raw = hexmap::make_ogrid_blocks(femur_a, {});
+        hexmap::OgridOptions og;
+        og.slabs = 10;
+        const auto raw = hexmap::make_ogrid_blocks(femur_a, og);
         hexmap::MapOptions fit_only;
         fit_only.register_first = false;
         const auto fitted = hexmap::map_blocks(raw, femur_a, nullptr, fit_only).blocks; // template on its own bone
@@ -130,8 +117,9 @@ int main()
     } else {
         std::printf("femur pair: not on this machine, skipped\n");
     }
-    std::printf("\nmesh (mapped blocks above; seeding for a target element count, meshing, quality; then improvement):\n");
+    std::printf("\nrun (map, pillow + mesh, quality, improve; one run each, seconds per stage):\n");
     for (size_t i = 0; i < mapped.size(); ++i)
-        bench_mesh(mapped[i].first, mapped[i].second.blocks, targets[i], i + 1 == mapped.size() ? 15000 : 4000, runs);
+        bench_pipeline(mapped[i].first, templates[i], template_surfaces[i], targets[i],
+                       mapped[i].first.rfind("femur", 0) == 0 ? 15000 : 4000);
     return 0;
 }

@@ -207,6 +207,7 @@ TEST_F(CliTest, SlowRunOnTheBundledExample)
     EXPECT_NEAR(rep["quality_improved"]["scaled_jacobian"]["min"].get<double>(), q.min_scaled_jacobian, 1e-9);
     EXPECT_EQ(rep["quality_improved"]["sj_le_0"]["count"].get<size_t>(), q.sj_nonpositive.count);
     EXPECT_EQ(q.sj_nonpositive.count, 0u);
+    EXPECT_TRUE(rep["verdict"]["pass"].get<bool>()) << rep["verdict"].dump();
     // Pictures: present, not blank, and (a) differs from (b).
     const fs::path a = out / "figures/a_blocks_on_target.png", b = out / "figures/b_mesh_scaled_jacobian.png",
                    c = out / "figures/c_scaled_jacobian_histogram.png";
@@ -222,6 +223,24 @@ TEST_F(CliTest, SlowRunOnTheBundledExample)
     for (size_t i = 0; i < ga.size(); ++i)
         differ += ga[i] != gb[i];
     EXPECT_GT(differ, ga.size() / 20);
+}
+
+// The thesis's case 2: the proximal-phalanx template onto a distal phalanx.
+TEST_F(CliTest, SlowRunOntoADistalPhalanxPasses)
+{
+    HEXMAP_REQUIRE_SHARED(distal, "phalanx/opensim_mobl_r_index_distal.stl");
+    const fs::path out = dir_ / "run";
+    const Outcome r = hexmap(run_args(distal.string(), out) + " --elements 4000 --no-figures");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(out / "report.json");
+    nlohmann::json rep;
+    in >> rep;
+    EXPECT_TRUE(rep["verdict"]["pass"].get<bool>()) << rep["verdict"].dump();
+    EXPECT_EQ(rep["quality_improved"]["sj_le_0"]["count"].get<int>(), 0);
+    EXPECT_GE(rep["quality_improved"]["scaled_jacobian"]["min"].get<double>(), 0.3);
+    EXPECT_LE(rep["fidelity"]["surface_to_mesh"]["mean_mm"].get<double>(), 0.1);
+    EXPECT_LE(rep["fidelity"]["surface_to_mesh"]["max_mm"].get<double>(), 1.0);
+    EXPECT_LT(rep["fidelity"]["mesh_to_surface"]["max_mm"].get<double>(), 1e-3);
 }
 
 } // namespace
