@@ -59,6 +59,7 @@ add_library(hexmap
   src/hexmap/algorithms/fidelity.cpp
   src/hexmap/algorithms/improvement.cpp
   src/hexmap/algorithms/pipeline.cpp
+  src/hexmap/algorithms/mirror.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)
 target_compile_features(hexmap PUBLIC cxx_std_20)

@@ -5,6 +5,8 @@
 #include "hexmap/algorithms/displacement.h"
 #include "hexmap/algorithms/enclose.h"
 #include "hexmap/algorithms/mapping.h"
+#include "hexmap/algorithms/mirror.h"
+#include "hexmap/algorithms/quality.h"
 #include "hexmap/algorithms/seeding.h"
 #include "hexmap/algorithms/surface_check.h"
 #include "hexmap/core/errors.h"
@@ -148,6 +150,28 @@ INSTANTIATE_TEST_SUITE_P(Thesis, PhalanxMapping,
                          ::testing::Values(PhalanxCase{"proximal", "phalanx/opensim_mobl_r_index_proximal.stl"},
                                            PhalanxCase{"distal", "phalanx/opensim_mobl_r_index_distal.stl"}),
                          [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(MirrorTest, MirroredHexesStayPositiveWithTheirIds)
+{
+    BlockStructure b = test::make_box_blocks(2, 1, 1, Vec3(0, 0, 0), Vec3(2, 1, 1), {3, 4, 5});
+    const auto before = b.blocks;
+    for (int axis = 0; axis < 3; ++axis) {
+        BlockStructure m = b;
+        mirror_hexes(m.points, m.blocks, axis);
+        for (size_t e = 0; e < m.blocks.size(); ++e) {
+            EXPECT_NEAR(hex_scaled_jacobian(hex::corners_of(m.points, m.blocks[e])), 1.0, 1e-12);
+            std::array<int, 8> a = m.blocks[e], c = before[e];
+            std::sort(a.begin(), a.end());
+            std::sort(c.begin(), c.end());
+            EXPECT_EQ(a, c); // the same nodes
+            for (int ax = 0; ax < 3; ++ax) // the same node counts along each local axis
+                EXPECT_EQ(hex::nodes_along(m.seeds[e], ax), hex::nodes_along(b.seeds[e], ax));
+            // edge 0-1 still joins the same two nodes, so seeds along r still apply
+            EXPECT_EQ(std::minmax(m.blocks[e][0], m.blocks[e][1]), std::minmax(before[e][0], before[e][1]));
+        }
+        EXPECT_NEAR(m.points[1][axis], -b.points[1][axis], 1e-15);
+    }
+}
 
 } // namespace
 } // namespace hexmap

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "hexmap/algorithms/mirror.h"
 #include "hexmap/algorithms/pipeline.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
@@ -86,6 +87,7 @@ struct RunArgs {
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
     bool no_figures = false, force = false, reduced = false;
+    std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
 
 std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std::vector<std::string>& verdict)
@@ -182,7 +184,16 @@ int run_run(const RunArgs& a, const Console& con)
     po.improve.target_min_sj = a.target_min_sj;
     PipelineResult r;
     try {
-        r = run_pipeline(blocks, &tsurf, target, po, con.callback());
+        if (a.mirror.empty()) {
+            r = run_pipeline(blocks, &tsurf, target, po, con.callback());
+        } else {
+            // Map onto the mirrored target, then mirror the results back onto the real one;
+            // distances and qualities do not change under a reflection.
+            const int axis = a.mirror[0] - 'x';
+            r = run_pipeline(blocks, &tsurf, transformed(target, mirror_transform(axis)), po, con.callback());
+            mirror_hexes(r.map.blocks.points, r.map.blocks.blocks, axis);
+            mirror_hexes(r.mesh.mesh.points, r.mesh.mesh.elements, axis);
+        }
     } catch (const InvalidInput& e) {
         return fail(invalid_input, "pipeline", e.what());
     }
@@ -218,6 +229,7 @@ int run_run(const RunArgs& a, const Console& con)
                           " mm > 1 mm (the mesh misses part of the bone)");
 
     const auto& reg = r.map.registration;
+    report["mirror_target"] = a.mirror.empty() ? json(nullptr) : json(a.mirror);
     report["registration"] = {{"mode", a.mode},
                               {"rms_forward_mm", reg.rms_forward},
                               {"rms_backward_mm", reg.rms_backward},
@@ -315,6 +327,10 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
         ->capture_default_str();
     c->add_option("--target-min-sj", a->target_min_sj, "what improvement aims at")->capture_default_str();
     c->add_option("--goal-min-sj", a->goal_min_sj, "the verdict's goal for the minimum scaled Jacobian")->capture_default_str();
+    c->add_option("--mirror-target", a->mirror,
+                  "mirror the target across this axis before mapping (a right-side template onto a left bone); "
+                  "the results are mirrored back")
+        ->check(CLI::IsMember({"x", "y", "z"}));
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
     c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
     c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");
