@@ -12,38 +12,36 @@ namespace hexmap {
 
 namespace {
 
-// Scaled Jacobian at the 9 sample points; a zero-length edge reads as 0 (never as good).
-std::array<double, 9> sample_qualities(const hex::Corners& c)
+// Determinants (mm^3; the centre one of the summed edge vectors) and scaled Jacobians at the 9
+// sample points in one pass (a zero-length edge reads as 0, never as good), and the mean edge
+// length (each edge is a column at two corners).
+struct Samples {
+    std::array<double, 9> det{}, q{};
+    double mean_edge = 0;
+};
+
+Samples samples(const hex::Corners& c)
 {
-    std::array<double, 9> q{};
-    auto scaled = [](const Vec3& a, const Vec3& b, const Vec3& d) {
-        const double l = a.norm() * b.norm() * d.norm();
-        return l > 0 ? a.dot(b.cross(d)) / l : 0.0;
+    Samples s;
+    double edge_sum = 0;
+    auto put = [&s](int k, const Vec3& a, const Vec3& b, const Vec3& d, double la, double lb, double ld) {
+        s.det[k] = a.dot(b.cross(d));
+        const double l = la * lb * ld;
+        s.q[k] = l > 0 ? s.det[k] / l : 0.0;
     };
     for (int k = 0; k < 8; ++k) {
         const auto& nb = hex::corner_neighbors[k];
-        q[k] = scaled(c[nb[0]] - c[k], c[nb[1]] - c[k], c[nb[2]] - c[k]);
+        const Vec3 a = c[nb[0]] - c[k], b = c[nb[1]] - c[k], d = c[nb[2]] - c[k];
+        const double la = a.norm(), lb = b.norm(), ld = d.norm();
+        edge_sum += la + lb + ld;
+        put(k, a, b, d, la, lb, ld);
     }
     const Vec3 x1 = (c[1] - c[0]) + (c[2] - c[3]) + (c[5] - c[4]) + (c[6] - c[7]);
     const Vec3 x2 = (c[3] - c[0]) + (c[2] - c[1]) + (c[7] - c[4]) + (c[6] - c[5]);
     const Vec3 x3 = (c[4] - c[0]) + (c[5] - c[1]) + (c[6] - c[2]) + (c[7] - c[3]);
-    q[8] = scaled(x1, x2, x3);
-    return q;
-}
-
-// Determinants at the 9 sample points (mm^3; the centre one of the summed edge vectors).
-std::array<double, 9> sample_determinants(const hex::Corners& c)
-{
-    std::array<double, 9> a{};
-    for (int k = 0; k < 8; ++k) {
-        const auto& nb = hex::corner_neighbors[k];
-        a[k] = (c[nb[0]] - c[k]).dot((c[nb[1]] - c[k]).cross(c[nb[2]] - c[k]));
-    }
-    const Vec3 x1 = (c[1] - c[0]) + (c[2] - c[3]) + (c[5] - c[4]) + (c[6] - c[7]);
-    const Vec3 x2 = (c[3] - c[0]) + (c[2] - c[1]) + (c[7] - c[4]) + (c[6] - c[5]);
-    const Vec3 x3 = (c[4] - c[0]) + (c[5] - c[1]) + (c[6] - c[2]) + (c[7] - c[3]);
-    a[8] = x1.dot(x2.cross(x3));
-    return a;
+    put(8, x1, x2, x3, x1.norm(), x2.norm(), x3.norm());
+    s.mean_edge = edge_sum / 24.0;
+    return s;
 }
 
 class Optimizer {
@@ -91,7 +89,7 @@ public:
 
     [[nodiscard]] double hex_min(int e) const
     {
-        const auto q = sample_qualities(hex::corners_of(pts_, hexes_[e]));
+        const auto q = samples(hex::corners_of(pts_, hexes_[e])).q;
         return *std::min_element(q.begin(), q.end());
     }
 
@@ -104,20 +102,14 @@ public:
         energy = 0;
         worst = 1;
         for (int e : incident_[v]) {
-            const auto c = hex::corners_of(pts_, hexes_[e]);
-            const auto q = sample_qualities(c);
-            const auto a = sample_determinants(c);
-            double mean_edge = 0;
-            for (const auto& ed : hex::edges)
-                mean_edge += (c[ed[0]] - c[ed[1]]).norm();
-            mean_edge /= 12.0;
-            const double l3 = std::max(mean_edge * mean_edge * mean_edge, 1e-300);
+            const Samples smp = samples(hex::corners_of(pts_, hexes_[e]));
+            const double l3 = std::max(smp.mean_edge * smp.mean_edge * smp.mean_edge, 1e-300);
             for (int k = 0; k < 9; ++k) {
                 // The centre determinant is of summed edge vectors: 64 times a corner's scale.
-                const double x = scaled_energy_ ? q[k] : a[k] / (k == 8 ? 64.0 * l3 : l3);
+                const double x = scaled_energy_ ? smp.q[k] : smp.det[k] / (k == 8 ? 64.0 * l3 : l3);
                 const double d = std::max(0.0, opt_.target_quality - x);
                 energy += d * d;
-                worst = std::min(worst, q[k]);
+                worst = std::min(worst, smp.q[k]);
             }
         }
     }
