@@ -152,15 +152,12 @@ public:
         const Vec3 x0 = pts_[v];
         const double h = 1e-4 * min_edge;
         Vec3 g;
-        for (int k = 0; k < 3; ++k) {
-            double ep = 0, em = 0, w = 0;
+        for (int k = 0; k < 3; ++k) { // forward differences: the step only needs a direction
+            double ep = 0, w = 0;
             pts_[v] = x0;
             pts_[v][k] += h;
             local(v, ep, w);
-            pts_[v] = x0;
-            pts_[v][k] -= h;
-            local(v, em, w);
-            g[k] = (ep - em) / (2 * h);
+            g[k] = (ep - e0) / h;
         }
         pts_[v] = x0;
         Vec3 normal = Vec3::Zero();
