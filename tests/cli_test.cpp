@@ -243,5 +243,31 @@ TEST_F(CliTest, SlowRunOntoADistalPhalanxPasses)
     EXPECT_LT(rep["fidelity"]["mesh_to_surface"]["max_mm"].get<double>(), 1e-3);
 }
 
+// A left bone with a right-side template: the bundled (right) phalanx mirrored in x, run with
+// --mirror-target x, gives a valid mesh that lies on the left bone.
+TEST_F(CliTest, SlowRunWithAMirroredTarget)
+{
+    TriangleSurface left = io::read_surface(ex("opensim_mobl_r_index_proximal.stl"));
+    for (Vec3& p : left.points)
+        p.x() = -p.x();
+    for (Tri& t : left.triangles)
+        std::swap(t[1], t[2]);
+    const fs::path target = dir_ / "left.stl", out = dir_ / "run";
+    io::write_stl(target, left);
+    const Outcome r = hexmap(run_args(target.string(), out) + " --elements 3000 --mirror-target x --no-figures");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(out / "report.json");
+    nlohmann::json rep;
+    in >> rep;
+    EXPECT_EQ(rep["quality_improved"]["sj_le_0"]["count"].get<int>(), 0);
+    // The written mesh is on the left bone, with positive elements.
+    const HexMesh mesh = io::read_hex_mesh(out / "mesh.vtu");
+    const QualitySummary q = summarize_quality(mesh);
+    EXPECT_EQ(q.sj_nonpositive.count, 0u);
+    EXPECT_GT(q.total_volume, 0.0);
+    BoundingBox b = bounding_box(mesh.points), t = bounding_box(left.points);
+    EXPECT_LT((b.center() - t.center()).norm(), 0.05 * t.diagonal());
+}
+
 } // namespace
 } // namespace hexmap
