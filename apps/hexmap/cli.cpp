@@ -56,6 +56,13 @@ std::string see_report(const fs::path& report)
     return report.empty() ? "(--report FILE lists them)" : "(see " + report.string() + ")";
 }
 
+RegistrationMode registration_mode(const std::string& name)
+{
+    return name == "rigid" ? RegistrationMode::rigid
+           : name == "similarity" ? RegistrationMode::similarity
+                                  : RegistrationMode::affine;
+}
+
 void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con)
 {
     // A template and a bone of the same kind differ in size by tens of percent, not by 20 times.

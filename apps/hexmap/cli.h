@@ -86,6 +86,8 @@ void refuse_overwrite(const fs::path& p, bool force);
 void check_outputs(const std::vector<fs::path>& outputs, bool force);
 /// "(see R)" when a report file is written, else a hint to ask for one.
 std::string see_report(const fs::path& report);
+/// The registration mode named by --mode ("rigid", "similarity" or "affine").
+RegistrationMode registration_mode(const std::string& name);
 /// Refuses a registration whose scale says the units differ, warns about a poor fit.
 void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con);
 /// Writes JSON through a temporary file.

@@ -42,9 +42,7 @@ int run_map(const MapArgs& a, const Console& con)
         tsurf = load_surface(a.template_surface, con, &report["template_surface"]);
 
     MapOptions o;
-    o.registration.mode = a.mode == "rigid"        ? RegistrationMode::rigid
-                          : a.mode == "similarity" ? RegistrationMode::similarity
-                                                   : RegistrationMode::affine;
+    o.registration.mode = registration_mode(a.mode);
     o.displacement.steps = a.steps;
     o.enclose = !a.no_enclose;
     const MapResult r =

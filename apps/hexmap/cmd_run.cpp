@@ -176,9 +176,7 @@ int run_run(const RunArgs& a, const Console& con)
                         {"target", {{"file", a.target.string()}, {"checksum", checksum(a.target)}}}};
 
     PipelineOptions po;
-    po.map.registration.mode = a.mode == "rigid"        ? RegistrationMode::rigid
-                               : a.mode == "similarity" ? RegistrationMode::similarity
-                                                        : RegistrationMode::affine;
+    po.map.registration.mode = registration_mode(a.mode);
     po.element_size = a.element_size;
     po.elements = a.elements;
     po.improve.target_min_sj = a.target_min_sj;

@@ -148,10 +148,7 @@ int abaqus_face_label(int face)
 
 void write_abaqus(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options)
 {
-    const std::string name = path.string();
-    fe_detail::check_exportable(mesh, options, name);
-    const std::string text = abaqus_text(mesh, options);
-    write_atomically(path, [&](const std::filesystem::path& tmp) { fe_detail::write_text(tmp, text, name); });
+    fe_detail::export_text(path, mesh, options, abaqus_text);
 }
 
 } // namespace hexmap::io

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "hexmap/core/errors.h"
+#include "hexmap/io/atomic_file.h"
 #include "hexmap/io/fe_export_detail.h"
 
 namespace hexmap::io {
@@ -112,6 +113,15 @@ void write_text(const std::filesystem::path& path, std::string_view text, const 
     o.close();
     if (!o)
         throw IoError(name + ": write error");
+}
+
+void export_text(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options,
+                 std::string (*text)(const HexMesh&, const FeExportOptions&))
+{
+    const std::string name = path.string();
+    check_exportable(mesh, options, name);
+    const std::string t = text(mesh, options);
+    write_atomically(path, [&](const std::filesystem::path& tmp) { write_text(tmp, t, name); });
 }
 
 } // namespace fe_detail

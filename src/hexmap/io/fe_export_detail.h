@@ -33,4 +33,9 @@ void append_real_within(std::string& out, double v, int width);
 /// Writes `text` to `path` (no atomic rename here). \throw IoError naming `name` on failure.
 void write_text(const std::filesystem::path& path, std::string_view text, const std::string& name);
 
+/// Checks `mesh` (check_exportable), builds its text with `text` and writes it to `path` through
+/// a temporary file: what every FE writer does. \throw IoError naming the file.
+void export_text(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options,
+                 std::string (*text)(const HexMesh&, const FeExportOptions&));
+
 } // namespace hexmap::io::fe_detail

@@ -97,10 +97,7 @@ std::string febio_text(const HexMesh& mesh, const FeExportOptions& options)
 
 void write_febio(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options)
 {
-    const std::string name = path.string();
-    fe_detail::check_exportable(mesh, options, name);
-    const std::string text = febio_text(mesh, options);
-    write_atomically(path, [&](const std::filesystem::path& tmp) { fe_detail::write_text(tmp, text, name); });
+    fe_detail::export_text(path, mesh, options, febio_text);
 }
 
 } // namespace hexmap::io

@@ -59,10 +59,7 @@ std::string gmsh_text(const HexMesh& mesh, const FeExportOptions& options)
 
 void write_gmsh(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options)
 {
-    const std::string name = path.string();
-    fe_detail::check_exportable(mesh, options, name);
-    const std::string text = gmsh_text(mesh, options);
-    write_atomically(path, [&](const std::filesystem::path& tmp) { fe_detail::write_text(tmp, text, name); });
+    fe_detail::export_text(path, mesh, options, gmsh_text);
 }
 
 } // namespace hexmap::io
