@@ -213,19 +213,31 @@ public:
     HexOptimizationResult run(const ProgressCallback& progress)
     {
         HexOptimizationResult r;
-        summarize(r.min_quality_before, r.inverted_before);
         std::vector<char> active(pts_.size(), 0);
+        // One pass over the hexes gives the vertices still to work on, the minimum and the
+        // inverted count of the current state.
+        double m = 1;
+        int inv = 0;
         auto mark_bad = [&]() {
             std::fill(active.begin(), active.end(), 0);
             bool any = false;
-            for (int e = 0; e < static_cast<int>(hexes_.size()); ++e)
-                if (hex_min(e) < opt_.target_quality) {
+            m = 1;
+            inv = 0;
+            for (int e = 0; e < static_cast<int>(hexes_.size()); ++e) {
+                const double q = hex_min(e);
+                m = std::min(m, q);
+                inv += q <= 0;
+                if (q < opt_.target_quality) {
                     any = true;
                     for (int v : hexes_[e])
                         active[v] = 1;
                 }
+            }
             return any;
         };
+        bool any_bad = mark_bad();
+        r.min_quality_before = m;
+        r.inverted_before = inv;
         // Two energies take turns when one stalls: determinants over the mean edge length cube
         // (escapes inversion without collapsing edges) and the scaled Jacobian itself (finishes
         // what the first leaves tangled). Each move still never lowers the local minimum.
@@ -234,7 +246,7 @@ public:
         double best_min = r.min_quality_before;
         int best_sweep = 0;
         for (r.sweeps = 0; r.sweeps < opt_.max_sweeps; ++r.sweeps) {
-            if (!mark_bad())
+            if (!any_bad)
                 break;
             int moved = 0;
             std::vector<char> next_dirty(pts_.size(), 0), did_move(pts_.size(), 0);
@@ -265,10 +277,8 @@ public:
                 continue;
             }
             stalled = 0;
+            any_bad = mark_bad();
             // Stop when nothing is inverted and the worst element has not gained for a while.
-            double m = 0;
-            int inv = 0;
-            summarize(m, inv);
             if (m > best_min + 1e-3) {
                 best_min = m;
                 best_sweep = r.sweeps;
