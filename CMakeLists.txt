@@ -51,9 +51,12 @@ add_library(hexmap
   src/hexmap/algorithms/enclose.cpp
   src/hexmap/algorithms/displacement.cpp
   src/hexmap/algorithms/hex_optimization.cpp
+  src/hexmap/algorithms/harmonic.cpp
+  src/hexmap/algorithms/morph.cpp
   src/hexmap/algorithms/mapping.cpp
   src/hexmap/algorithms/seeding.cpp
   src/hexmap/algorithms/block_templates.cpp
+  src/hexmap/algorithms/voxel_blocks.cpp
   src/hexmap/algorithms/meshing.cpp
   src/hexmap/algorithms/quality.cpp
   src/hexmap/algorithms/fidelity.cpp

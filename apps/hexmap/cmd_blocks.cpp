@@ -5,6 +5,7 @@
 #include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/voxel_blocks.h"
 #include "hexmap/io/io.h"
 
 namespace hexmap::cli {
@@ -16,6 +17,9 @@ struct BlocksArgs {
     std::string kind = "ogrid";
     int slabs = 8;
     double element_size = 0;
+    double block_size = 0;
+    bool no_pillow = false;
+    bool allow_inverted = false;
     bool force = false;
 };
 
@@ -25,29 +29,53 @@ int run_blocks(const BlocksArgs& a, const Console& con)
     con(MessageKind::stage, "read");
     const TriangleSurface s = load_surface(a.surface, con, nullptr);
     con(MessageKind::stage, "blocks");
-    BlockStructure raw;
-    if (a.kind == "box") {
-        raw = make_box_block(s, a.element_size);
-    } else {
-        OgridOptions o;
-        o.slabs = a.slabs;
+    BlockStructure blocks;
+    double min_sj = 0;
+    size_t inverted = 0;
+    std::string detail;
+    if (a.kind == "voxel") {
+        VoxelOptions o;
+        o.block_size = a.block_size;
         o.element_size = a.element_size;
-        raw = make_ogrid_blocks(s, o);
+        o.pillow = !a.no_pillow;
+        VoxelBlocksResult v = make_voxel_blocks(s, o, con.callback());
+        min_sj = v.min_scaled_jacobian;
+        inverted = static_cast<size_t>(v.inverted_blocks);
+        detail = std::to_string(v.core_blocks) + " cubes (" + std::to_string(v.cells_inside) + " inside, " +
+                 std::to_string(v.cells_added) + " added for a manifold boundary, " + std::to_string(v.cells_dropped) +
+                 " in separate pieces left out) + " + std::to_string(v.pillow_blocks) + " pillow blocks";
+        blocks = std::move(v.blocks);
+    } else {
+        BlockStructure raw;
+        if (a.kind == "box") {
+            raw = make_box_block(s, a.element_size);
+        } else {
+            OgridOptions o;
+            o.slabs = a.slabs;
+            o.element_size = a.element_size;
+            raw = make_ogrid_blocks(s, o);
+        }
+        // Fit the raw structure to its own bone: it is then a template like a hand-made one.
+        MapOptions mo;
+        mo.register_first = false;
+        MapResult r = map_blocks(raw, s, nullptr, mo, con.callback());
+        min_sj = r.min_scaled_jacobian;
+        inverted = r.inverted_blocks.size();
+        blocks = std::move(r.blocks);
     }
-    // Fit the raw structure to its own bone: it is then a template like a hand-made one.
-    MapOptions mo;
-    mo.register_first = false;
-    const MapResult r = map_blocks(raw, s, nullptr, mo, con.callback());
-    if (!r.inverted_blocks.empty())
-        throw CommandError(goal_missed, "the template has " + std::to_string(r.inverted_blocks.size()) +
-                                            " inverted block(s) after fitting it to its bone; try another --slabs; nothing written");
+    if (inverted > 0 && !a.allow_inverted)
+        throw CommandError(goal_missed, "the template has " + std::to_string(inverted) +
+                                            " inverted block(s) after fitting it to its bone; try another " +
+                                            (a.kind == "voxel" ? "--block-size" : "--slabs") + "; nothing written");
     con(MessageKind::stage, "write");
-    io::write_blocks(a.output, r.blocks);
-    if (!con.quiet)
-        std::printf("template      %zu blocks (%s), %lld elements from its seeds, min scaled Jacobian %.3f, %zu inverted\n"
-                    "wrote         %s\n",
-                    r.blocks.blocks.size(), a.kind.c_str(), element_count(r.blocks.seeds), r.min_scaled_jacobian,
-                    r.inverted_blocks.size(), a.output.string().c_str());
+    io::write_blocks(a.output, blocks);
+    if (!con.quiet) {
+        std::printf("template      %zu blocks (%s), %lld elements from its seeds, min scaled Jacobian %.3f, %zu inverted\n",
+                    blocks.blocks.size(), a.kind.c_str(), element_count(blocks.seeds), min_sj, inverted);
+        if (!detail.empty())
+            std::printf("              %s\n", detail.c_str());
+        std::printf("wrote         %s\n", a.output.string().c_str());
+    }
     return ok;
 }
 
@@ -58,13 +86,18 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
     auto a = std::make_shared<BlocksArgs>();
     CLI::App* c = app.add_subcommand("blocks", "make a building-block template for a bone that has none");
     c->add_option("surface", a->surface, "bone surface (.stl .obj .ply .vtk .vtp), mm")->required();
-    c->add_option("--kind", a->kind, "box: one block; ogrid: slabs along the long axis, each a centre block and four around")
-        ->check(CLI::IsMember({"box", "ogrid"}))
+    c->add_option("--kind", a->kind,
+                 "box: one block; ogrid: slabs along the long axis, each a centre block and four around; "
+                 "voxel: cubes of --block-size inside the bone, with a pillow layer (any shape, follows holes wider than a block)")
+        ->check(CLI::IsMember({"box", "ogrid", "voxel"}))
         ->capture_default_str();
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
-    c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: diagonal/60, box diagonal/30)")
+    c->add_option("--block-size", a->block_size, "voxel: cube edge in mm (default: diagonal/20)")->check(positive());
+    c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
+    c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid diagonal/60, box diagonal/30, voxel block size/2)")
         ->check(positive());
     c->add_option("-o,--output", a->output, "template (.vtk legacy 4.2 or .vtu)")->required();
+    c->add_flag("--allow-inverted", a->allow_inverted, "write the template even if blocks are inverted (to inspect them)");
     c->add_flag("-f,--force", a->force, "overwrite an existing output file");
     out.push_back({c, [a, &con] { return run_blocks(*a, con); }});
 }

@@ -15,7 +15,7 @@ struct MapArgs {
     fs::path blocks, target, template_surface, output, report;
     std::string mode = "affine";
     int steps = 5;
-    bool no_enclose = false, reorder = false, force = false;
+    bool no_enclose = false, no_morph = false, reorder = false, force = false;
     double element_size = 0;
 };
 
@@ -45,6 +45,7 @@ int run_map(const MapArgs& a, const Console& con)
     o.registration.mode = registration_mode(a.mode);
     o.displacement.steps = a.steps;
     o.enclose = !a.no_enclose;
+    o.morph = !a.no_morph;
     const MapResult r =
         map_blocks(blocks, target, a.template_surface.empty() ? nullptr : &tsurf, o, con.callback());
 
@@ -61,7 +62,13 @@ int run_map(const MapArgs& a, const Console& con)
                               {"hypotheses_tried", reg.hypotheses_tried},
                               {"scale", reg.scale},
                               {"singular_values", {reg.singular_values[0], reg.singular_values[1], reg.singular_values[2]}}};
-    report["enclose"] = {{"enabled", o.enclose},
+    report["morph"] = {{"enabled", r.morphed},
+                       {"rms_before_mm", r.morph.rms_before},
+                       {"rms_after_mm", r.morph.rms_after},
+                       {"iterations", r.morph.iterations},
+                       {"steps_halved", r.morph.steps_halved},
+                       {"min_block_sj", r.morph.min_block_quality}};
+    report["enclose"] = {{"enabled", r.enclosed},
                          {"target_inside_before", r.enclose.inside_before},
                          {"target_inside_after", r.enclose.inside_after},
                          {"iterations", r.enclose.iterations},
@@ -99,8 +106,14 @@ int run_map(const MapArgs& a, const Console& con)
         std::printf("registration  %s, %s, rms %.3f / %.3f mm (source->target / target->source), scale %.3f, %s\n",
                     a.mode.c_str(), r.surface_to_surface ? "surface to surface" : "block boundary to surface",
                     reg.rms_forward, reg.rms_backward, reg.scale, reg.converged ? "converged" : "NOT converged");
-        std::printf("enclose       target inside blocks %.1f%% -> %.1f%%\n", 100 * r.enclose.inside_before,
-                    100 * r.enclose.inside_after);
+        if (r.morphed)
+            std::printf("morph         two-way rms %.3f -> %.3f mm, worst block %.3f\n", r.morph.rms_before,
+                        r.morph.rms_after, r.morph.min_block_quality);
+        if (r.enclosed)
+            std::printf("enclose       target inside blocks %.1f%% -> %.1f%%\n", 100 * r.enclose.inside_before,
+                        100 * r.enclose.inside_after);
+        else
+            std::printf("enclose       skipped (%s)\n", o.enclose ? "the template's blocks lie on its surface" : "--no-enclose");
         std::printf("exterior      %d vertices, distance to target max %.2e mm, mean %.2e mm\n", r.exterior_vertices,
                     r.max_exterior_distance, r.mean_exterior_distance);
         std::printf("blocks        %zu, min scaled Jacobian %.3f after spline -> %.3f final, %zu inverted\n",
@@ -133,6 +146,9 @@ void add_map_command(CLI::App& app, const Console& con, std::vector<Command>& ou
                   "element size in mm for seeds when the template has no Mesh_Seed (default: diagonal/40)")
         ->check(positive());
     c->add_flag("--no-enclose", a->no_enclose, "skip the enclose step");
+    c->add_flag("--no-morph", a->no_morph,
+                "with --template-surface: skip the smooth deformation of the template surface onto the target "
+                "that follows registration");
     c->add_flag("--reorder-blocks", a->reorder, "turn wholly inside-out template blocks into VTK order");
     c->add_option("-o,--output", a->output, "mapped blocks (.vtk legacy 4.2 or .vtu), Mesh_Seed kept")->required();
     c->add_option("--report", a->report, "JSON report of every figure");

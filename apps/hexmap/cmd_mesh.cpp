@@ -67,11 +67,12 @@ int run_mesh(const MeshArgs& a, const Console& con)
         blocks.seeds = seeds_for_element_count(blocks, a.elements);
     else if (a.fix_seeds)
         blocks.seeds = make_seeds_consistent(blocks.blocks, blocks.seeds);
-    if (!a.no_pillow) {
+    const bool pillow = !a.no_pillow && pillow_need(blocks).needed();
+    if (pillow) {
         blocks = pillow_blocks(blocks);
         con(MessageKind::info, "pillowed: " + std::to_string(blocks.blocks.size()) + " blocks");
     }
-    report["seeding"] = {{"elements_from_seeds", element_count(blocks.seeds)}, {"pillow", !a.no_pillow}};
+    report["seeding"] = {{"elements_from_seeds", element_count(blocks.seeds)}, {"pillow", pillow}};
 
     if (!a.no_fit) {
         con(MessageKind::stage, "fit blocks");
@@ -257,8 +258,8 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
     c->add_flag("--no-fit", a->no_fit,
                 "mesh the blocks as they are (default: first fit their exterior vertices onto the surface, interior by spline)");
     c->add_flag("--no-pillow", a->no_pillow,
-                "do not insert the layer of blocks under the surface (default: insert it, so that no element has two "
-                "faces on the surface)");
+                "do not insert the layer of blocks under the surface (default: insert it when a block has two or more "
+                "faces on the surface or the exterior has a crease sharper than 50 degrees, which would flatten elements)");
     c->add_flag("--fix-seeds", a->fix_seeds, "make inconsistent Mesh_Seed values agree along chords (largest wins)");
     c->add_option("--projection", a->projection, "how boundary nodes go onto the surface")
         ->check(CLI::IsMember({"closest", "normal", "none"}))

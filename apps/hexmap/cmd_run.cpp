@@ -86,7 +86,7 @@ struct RunArgs {
     long long elements = 0;
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
-    bool no_figures = false, force = false, reduced = false;
+    bool no_figures = false, force = false, reduced = false, no_morph = false;
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
 
@@ -177,6 +177,7 @@ int run_run(const RunArgs& a, const Console& con)
 
     PipelineOptions po;
     po.map.registration.mode = registration_mode(a.mode);
+    po.map.morph = !a.no_morph;
     po.element_size = a.element_size;
     po.elements = a.elements;
     po.improve.target_min_sj = a.target_min_sj;
@@ -236,7 +237,8 @@ int run_run(const RunArgs& a, const Console& con)
                               {"iterations", reg.iterations}};
     report["blocks"] = {{"count", r.map.blocks.blocks.size()},
                         {"min_scaled_jacobian", r.map.min_scaled_jacobian},
-                        {"max_exterior_distance_mm", r.map.max_exterior_distance}};
+                        {"max_exterior_distance_mm", r.map.max_exterior_distance},
+                        {"pillow_layer_added", r.pillowed}};
     report["nodes"] = r.mesh.mesh.points.size();
     report["elements"] = r.mesh.mesh.elements.size();
     report["quality_meshed"] = quality_json(r.quality_meshed);
@@ -329,6 +331,9 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
                   "mirror the target across this axis before mapping (a right-side template onto a left bone); "
                   "the results are mirrored back")
         ->check(CLI::IsMember({"x", "y", "z"}));
+    c->add_flag("--no-morph", a->no_morph,
+                "after registration, go straight to the enclose and normal mapping steps (default: first deform the "
+                "template surface smoothly onto the target, carrying the blocks along)");
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
     c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
     c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");

@@ -1,6 +1,8 @@
 #include "hexmap/algorithms/block_templates.h"
 
 #include <algorithm>
+#include <map>
+#include <numbers>
 
 #include "hexmap/algorithms/registration.h"
 #include "hexmap/algorithms/seeding.h"
@@ -147,6 +149,32 @@ BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& 
         out.seeds.push_back(ns);
     }
     return out;
+}
+
+PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle)
+{
+    const HexTopology topo = hex_topology(blocks.blocks, static_cast<int>(blocks.points.size()));
+    PillowNeed need;
+    std::vector<int> faces(blocks.blocks.size(), 0);
+    for (const BlockFace& f : topo.exterior_faces)
+        ++faces[static_cast<size_t>(f.block)];
+    need.blocks_with_two_exterior_faces =
+        static_cast<int>(std::count_if(faces.begin(), faces.end(), [](int n) { return n >= 2; }));
+    // Exterior edges and the normals of the (two) exterior faces on them.
+    std::map<std::pair<int, int>, std::vector<Vec3>> edge_normals;
+    for (const BlockFace& f : topo.exterior_faces) {
+        const auto& p = blocks.points;
+        const Vec3 n = (p[f.v[2]] - p[f.v[0]]).cross(p[f.v[3]] - p[f.v[1]]).normalized();
+        for (int k = 0; k < 4; ++k) {
+            const int a = f.v[k], b = f.v[(k + 1) % 4];
+            edge_normals[{std::min(a, b), std::max(a, b)}].push_back(n);
+        }
+    }
+    const double limit = std::cos(crease_angle * std::numbers::pi / 180.0);
+    for (const auto& [edge, n] : edge_normals)
+        if (n.size() == 2 && n[0].dot(n[1]) < limit)
+            ++need.creases;
+    return need;
 }
 
 } // namespace hexmap

@@ -46,4 +46,17 @@ struct PillowOptions {
 /// \throw InvalidInput if the options are out of range or the structure has no seeds.
 BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& options = {});
 
+/// Where a structure needs a pillow layer before meshing on a smooth bone.
+struct PillowNeed {
+    int blocks_with_two_exterior_faces = 0; ///< their elements along the shared edge get two faces on the surface
+    int creases = 0; ///< exterior edges whose two faces' normals differ by more than the crease angle
+    [[nodiscard]] bool needed() const { return blocks_with_two_exterior_faces > 0 || creases > 0; }
+};
+
+/// Blocks with two or more exterior faces, and creases of the exterior (edges where the
+/// normals of the two exterior faces differ by more than `crease_angle` degrees): elements
+/// along either flatten when the exterior goes onto a smooth surface. None after pillow_blocks
+/// of a structure fitted to a smooth surface.
+PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle = 50.0);
+
 } // namespace hexmap

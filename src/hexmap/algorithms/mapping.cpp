@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/harmonic.h"
 #include "hexmap/algorithms/spatial.h"
 #include "hexmap/algorithms/thin_plate_spline.h"
 #include "hexmap/core/errors.h"
@@ -57,24 +58,36 @@ std::vector<Vec3> sample_exterior_faces(const BlockStructure& blocks, const HexT
 }
 
 FitResult fit_blocks(BlockStructure& blocks, const SurfaceIndex& surface, const FitOptions& options,
-                     const ProgressCallback& progress)
+                     const ProgressCallback& progress, const std::vector<Vec3>* spline_from)
 {
     FitResult r;
     const int np = static_cast<int>(blocks.points.size());
     const HexTopology topo = hex_topology(blocks.blocks, np);
     std::vector<Vec3>& pts = blocks.points;
-    const std::vector<Vec3> before = pts;
+    if (spline_from && spline_from->size() != pts.size())
+        throw InvalidInput("fit_blocks: spline_from needs one position per block vertex");
+    const std::vector<Vec3> before = spline_from ? *spline_from : pts;
     r.displacement = map_to_surface(pts, topo, surface, options.displacement, progress);
 
-    std::vector<Vec3> from, to;
-    for (int v : topo.exterior_vertices) {
-        from.push_back(before[v]);
-        to.push_back(pts[v]);
+    if (options.harmonic_interior) {
+        std::vector<Vec3> d(static_cast<size_t>(np), Vec3::Zero());
+        for (int v : topo.exterior_vertices)
+            d[v] = pts[v] - before[v];
+        spread_harmonically(d, hex_edge_neighbours(blocks.blocks, np), topo.is_exterior);
+        for (int v = 0; v < np; ++v)
+            if (!topo.is_exterior[v])
+                pts[v] = before[v] + d[v];
+    } else {
+        std::vector<Vec3> from, to;
+        for (int v : topo.exterior_vertices) {
+            from.push_back(before[v]);
+            to.push_back(pts[v]);
+        }
+        const ThinPlateSpline tps = fit_thin_plate_spline(from, to);
+        for (int v = 0; v < np; ++v)
+            if (!topo.is_exterior[v])
+                pts[v] = tps.apply(before[v]);
     }
-    const ThinPlateSpline tps = fit_thin_plate_spline(from, to);
-    for (int v = 0; v < np; ++v)
-        if (!topo.is_exterior[v])
-            pts[v] = tps.apply(before[v]);
     r.min_scaled_jacobian_after_spline = min_scaled_jacobian(pts, blocks.blocks);
     r.inverted_after_spline = static_cast<int>(blocks_below(pts, blocks.blocks, 0.0).size());
 
@@ -115,7 +128,31 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
     // A mirroring transform would turn every block inside out; registration never mirrors,
     // so the block orientation is kept.
 
-    if (options.enclose) {
+    if (options.morph && template_surface && options.register_first) {
+        clock.start("morph");
+        std::vector<Vec3> source(template_surface->points.size());
+        for (size_t i = 0; i < source.size(); ++i)
+            source[i] = r.registration.transform.apply(template_surface->points[i]);
+        r.morph = morph_onto(source, target_index, pts, &blocks.blocks, options.morph_options, progress);
+        report(progress, MessageKind::info, "morph: two-way RMS " + std::to_string(r.morph.rms_before) + " -> " +
+                                                std::to_string(r.morph.rms_after) + " mm, worst block " +
+                                                std::to_string(r.morph.min_block_quality) + ", " +
+                                                std::to_string(r.morph.steps_halved) + " step(s) halved");
+        r.morphed = true;
+    }
+    const std::vector<Vec3> registered = pts;
+    bool enclose = options.enclose;
+    if (enclose && template_surface) {
+        const SurfaceIndex own(*template_surface);
+        double worst = 0;
+        for (int v : topo.exterior_vertices)
+            worst = std::max(worst, own.closest_point(blocks.points[v]).distance);
+        enclose = worst > 1e-4 * own.diagonal();
+        if (!enclose)
+            report(progress, MessageKind::info, "enclose: skipped, the template's exterior vertices lie on its surface");
+    }
+    if (enclose) {
+        r.enclosed = true;
         clock.start("enclose");
         r.enclose = enclose_surface(pts, blocks.blocks, topo, target_index, options.enclose_options, progress);
     }
@@ -125,7 +162,7 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
     FitOptions fo;
     fo.displacement = options.displacement;
     fo.repair = options.repair;
-    const FitResult fit = fit_blocks(moved, target_index, fo, progress);
+    const FitResult fit = fit_blocks(moved, target_index, fo, progress, &registered);
     pts = std::move(moved.points);
     r.displacement = fit.displacement;
     r.min_scaled_jacobian_after_spline = fit.min_scaled_jacobian_after_spline;

@@ -10,6 +10,7 @@
 #include "hexmap/algorithms/displacement.h"
 #include "hexmap/algorithms/enclose.h"
 #include "hexmap/algorithms/hex_optimization.h"
+#include "hexmap/algorithms/morph.h"
 #include "hexmap/algorithms/registration.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
@@ -21,7 +22,13 @@ namespace hexmap {
 struct MapOptions {
     bool register_first = true; ///< false: the blocks are already in the target's frame
     RegistrationOptions registration;
-    bool enclose = true; ///< run the enclose step
+    /// With a template surface: after registration, deform the template surface smoothly onto
+    /// the target and carry the blocks along (morph_onto) before the enclose step.
+    bool morph = true;
+    MorphOptions morph_options;
+    /// Run the enclose step; it is skipped for a template whose exterior vertices lie on its
+    /// own surface (within 1e-4 of its diagonal), which would only be pushed out to come back.
+    bool enclose = true;
     EncloseOptions enclose_options;
     DisplacementOptions displacement;
     /// Repair of blocks left poor by the mapping: exterior vertices slide on the target, interior
@@ -43,6 +50,9 @@ struct MapResult {
     BlockStructure blocks;                ///< the mapped structure (seeds kept)
     RegistrationResult registration;
     bool surface_to_surface = false;      ///< registration used the template surface
+    bool morphed = false;                 ///< the morph step ran
+    MorphResult morph;
+    bool enclosed = false;                ///< the enclose step ran
     EncloseResult enclose;
     DisplacementResult displacement;
     double min_scaled_jacobian_after_spline = 0;
@@ -60,6 +70,10 @@ struct MapResult {
 /// Options of fit_blocks.
 struct FitOptions {
     DisplacementOptions displacement;
+    /// Interior vertices follow the exterior displacement as a harmonic field over the block
+    /// edges (local) instead of by the thin-plate spline (global), for fine structures whose
+    /// exterior displacement changes over short distances.
+    bool harmonic_interior = false;
     /// Blocks below this scaled Jacobian after the spline are repaired (exterior vertices slide
     /// on the surface, interior ones move freely).
     HexOptimizationOptions repair{0.2, 200, 0.25};
@@ -77,8 +91,11 @@ struct FitResult {
 /// onto the surface by displacement mapping, interior vertices by the thin-plate spline of the
 /// exterior displacements, then repair of poor blocks. The last three steps of map_blocks; also
 /// the first step of meshing blocks that were not made on this very surface.
+/// `spline_from` (may be null; else one position per block vertex): where the vertices were
+/// before an earlier step moved the exterior ones (the enclose step); the spline then maps
+/// from there, so interior vertices follow the whole exterior displacement, not its last part.
 FitResult fit_blocks(BlockStructure& blocks, const SurfaceIndex& surface, const FitOptions& options = {},
-                     const ProgressCallback& progress = {});
+                     const ProgressCallback& progress = {}, const std::vector<Vec3>* spline_from = nullptr);
 
 /// Maps `blocks` (the template) onto `target`. `template_surface` (may be null) is the bone the
 /// template was made on; with it, registration is surface to surface.

@@ -4,6 +4,7 @@
 #include <unordered_map>
 
 #include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/harmonic.h"
 #include "hexmap/algorithms/seeding.h"
 #include "hexmap/core/errors.h"
 
@@ -376,27 +377,7 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
             std::sort(v.begin(), v.end());
             v.erase(std::unique(v.begin(), v.end()), v.end());
         }
-        double dmax = 0;
-        for (int i = 0; i < nn; ++i)
-            dmax = std::max(dmax, d[i].norm());
-        const double settle = 1e-6 * std::max(dmax, 1e-300);
-        for (int sweep = 0; sweep < options.harmonic_sweeps; ++sweep) {
-            double change = 0;
-            for (int i = 0; i < nn; ++i) {
-                if (res.surface_node[i] || nbr[i].empty())
-                    continue;
-                Vec3 avg = Vec3::Zero();
-                for (int j : nbr[i])
-                    avg += d[j];
-                avg /= static_cast<double>(nbr[i].size());
-                // Over-relaxed Gauss-Seidel (factor 1.6) converges several times faster.
-                const Vec3 next = d[i] + 1.6 * (avg - d[i]);
-                change = std::max(change, (next - d[i]).norm());
-                d[i] = next;
-            }
-            if (change < settle)
-                break;
-        }
+        spread_harmonically(d, nbr, res.surface_node, options.harmonic_sweeps);
         for (int i = 0; i < nn; ++i)
             if (!res.surface_node[i])
                 x[i] = reference[i] + d[i];

@@ -55,8 +55,10 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
         b.seeds = seeds_from_element_size(b, options.element_size);
     else if (options.elements > 0)
         b.seeds = seeds_for_element_count(b, options.elements);
-    if (options.pillow) {
+    r.pillowed = options.pillow && pillow_need(b).needed();
+    if (r.pillowed) {
         b = pillow_blocks(b);
+        report(progress, MessageKind::info, "pillow layer: " + std::to_string(b.blocks.size() - r.map.blocks.blocks.size()) + " blocks");
         const FitResult fit = fit_blocks(b, index, {}, progress);
         if (fit.repair.inverted_after > 0) {
             r.failed_stage = PipelineStage::meshing;

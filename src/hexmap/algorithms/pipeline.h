@@ -18,7 +18,10 @@ struct PipelineOptions {
     MapOptions map;
     double element_size = 0;   ///< mm; 0: use `elements` or the template's seeds
     long long elements = 0;    ///< about this many elements (before the pillow layer); 0: see above
-    bool pillow = true;        ///< a layer of blocks under the surface (pillow_blocks)
+    /// A layer of blocks under the surface (pillow_blocks), when the mapped structure needs one
+    /// (pillow_need: a block with two exterior faces, or a crease of the exterior); a template
+    /// with a pillow layer fitted to its bone gets none.
+    bool pillow = true;
     MeshingOptions meshing;
     ImproveOptions improve;
     double min_plausible_scale = 0.05; ///< registration scales outside [min, 1/min] are refused
@@ -32,6 +35,7 @@ enum class PipelineStage { none, registration, mapping, meshing, improvement };
 /// Outcome of run_pipeline.
 struct PipelineResult {
     MapResult map;               ///< mapped blocks (before pillowing) and mapping figures
+    bool pillowed = false;       ///< a pillow layer was added
     MeshingResult mesh;          ///< the final mesh (improved)
     QualitySummary quality_meshed;   ///< before improvement
     QualitySummary quality_improved; ///< after improvement
@@ -42,7 +46,10 @@ struct PipelineResult {
     std::string failure;         ///< why, when failed_stage is not none
 };
 
-/// Runs map -> pillow -> seed -> mesh -> improve -> quality for one target. Goals: registration
+/// Runs map -> seed -> pillow -> mesh -> improve -> quality for one target. Without
+/// `element_size` and `elements` the template's own seeds are used, so every subject of a
+/// population gets the same nodes, elements and connectivity; with either, the seeds are
+/// computed on this subject's mapped blocks. Goals: registration
 /// with a plausible scale and residual, no inverted block, no inverted element after improvement.
 /// A missed goal stops the chain and is reported in the result (not thrown).
 /// \throw InvalidInput for unusable inputs.

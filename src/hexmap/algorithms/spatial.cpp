@@ -61,6 +61,15 @@ int PointIndex::nearest(const Vec3& q, double* squared_distance) const
 
 const std::vector<Vec3>& PointIndex::points() const { return impl_->cloud.pts; }
 
+std::vector<std::pair<size_t, double>> PointIndex::within(const Vec3& q, double radius) const
+{
+    std::vector<std::pair<size_t, double>> out;
+    nanoflann::SearchParams params;
+    params.sorted = true;
+    impl_->tree.radiusSearch(q.data(), radius * radius, out, params);
+    return out;
+}
+
 // ------------------------------------------------------------------ triangle geometry
 
 Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c)

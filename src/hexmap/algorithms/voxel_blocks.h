@@ -1,0 +1,45 @@
+#pragma once
+/// \file voxel_blocks.h
+/// \brief A building-block template for a bone of any shape, from its occupancy on a coarse
+/// grid of cubes, with a pillow layer under the surface.
+
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap {
+
+/// Options of make_voxel_blocks.
+struct VoxelOptions {
+    /// Edge of the grid's cubes in mm; 0: the bounding-box diagonal / 20. Holes narrower than
+    /// about one block (a foramen) close; wider ones stay open.
+    double block_size = 0;
+    double element_size = 0; ///< mm, for the seeds; 0: block_size / 2
+    bool pillow = true;      ///< add the layer of blocks under the surface (pillow_blocks)
+    /// Pillow thickness as a fraction of the block size, (0, 0.5).
+    double pillow_thickness = 0.3;
+};
+
+/// Outcome of make_voxel_blocks.
+struct VoxelBlocksResult {
+    BlockStructure blocks;      ///< fitted to the surface, seeded
+    int core_blocks = 0;        ///< grid cubes kept
+    int cells_inside = 0;       ///< cubes whose centre lies inside the surface
+    int cells_added = 0;        ///< cubes added so that the structure's boundary is a manifold
+    int cells_dropped = 0;      ///< cubes of smaller separate pieces, left out
+    int pillow_blocks = 0;      ///< blocks of the pillow layer
+    double min_scaled_jacobian = 0; ///< of the fitted blocks
+    int inverted_blocks = 0;    ///< fitted blocks with scaled Jacobian <= 0 (should be none)
+};
+
+/// Makes a template for `surface` (closed, outward, mm): the cubes of a grid in the surface's
+/// principal frame whose centres lie inside it, completed so that every grid vertex has a
+/// manifold neighbourhood and no cavity is enclosed, reduced to its largest face-connected
+/// piece; then fitted onto the surface (exterior vertices by displacement mapping, the rest by
+/// the thin-plate spline, poor blocks repaired), given a pillow layer and fitted again.
+/// \throw InvalidInput for an empty surface or options out of range, or a block size so large
+/// that no cube lies inside.
+VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options = {},
+                                    const ProgressCallback& progress = {});
+
+} // namespace hexmap
