@@ -15,6 +15,7 @@ add_executable(hexmap_tests
   fe_export_test.cpp
   calculix_test.cpp
   cli_test.cpp
+  templates_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)

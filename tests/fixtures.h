@@ -39,6 +39,27 @@ inline TriangleSurface make_ellipsoid(double a, double b, double c, int rings = 
     return s;
 }
 
+/// A closed, outward-oriented triangulated torus around the z axis: tube radius `r` at
+/// distance `R` from the axis.
+inline TriangleSurface make_torus(double R, double r, int rings = 48, int segments = 24)
+{
+    TriangleSurface s;
+    for (int i = 0; i < rings; ++i) {
+        const double u = 2 * std::numbers::pi * i / rings;
+        for (int j = 0; j < segments; ++j) {
+            const double v = 2 * std::numbers::pi * j / segments;
+            s.points.push_back(Vec3((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)));
+        }
+    }
+    auto id = [&](int i, int j) { return (i % rings) * segments + (j % segments); };
+    for (int i = 0; i < rings; ++i)
+        for (int j = 0; j < segments; ++j) {
+            s.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+            s.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        }
+    return s;
+}
+
 /// A grid of nx * ny * nz box blocks filling [lo, hi], vertices shared, VTK order, seeds `seed`.
 inline BlockStructure make_box_blocks(int nx, int ny, int nz, const Vec3& lo, const Vec3& hi, Seed seed = {3, 3, 3})
 {

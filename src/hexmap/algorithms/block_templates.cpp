@@ -171,6 +171,7 @@ PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle)
         }
     }
     const double limit = std::cos(crease_angle * std::numbers::pi / 180.0);
+    need.exterior_edges = static_cast<int>(edge_normals.size());
     for (const auto& [edge, n] : edge_normals)
         if (n.size() == 2 && n[0].dot(n[1]) < limit)
             ++need.creases;

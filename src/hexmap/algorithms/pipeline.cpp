@@ -55,7 +55,12 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
         b.seeds = seeds_from_element_size(b, options.element_size);
     else if (options.elements > 0)
         b.seeds = seeds_for_element_count(b, options.elements);
-    r.pillowed = options.pillow && pillow_need(b).needed();
+    const PillowNeed need = pillow_need(b);
+    r.pillowed = options.pillow && need.needed();
+    report(progress, MessageKind::info, "pillow need: " + std::to_string(need.blocks_with_two_exterior_faces) +
+                                            " block(s) with two exterior faces, " + std::to_string(need.creases) + " of " +
+                                            std::to_string(need.exterior_edges) + " exterior edges at creases; " +
+                                            (r.pillowed ? "pillow layer added" : "no pillow layer"));
     if (r.pillowed) {
         b = pillow_blocks(b);
         report(progress, MessageKind::info, "pillow layer: " + std::to_string(b.blocks.size() - r.map.blocks.blocks.size()) + " blocks");

@@ -1,0 +1,220 @@
+// Automatic templates (voxel kind), the surface morph, harmonic spreading and the pillow need.
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "fixtures.h"
+#include "hexmap/algorithms/block_templates.h"
+#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/enclose.h"
+#include "hexmap/algorithms/harmonic.h"
+#include "hexmap/algorithms/mirror.h"
+#include "hexmap/algorithms/morph.h"
+#include "hexmap/algorithms/pipeline.h"
+#include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/surface_check.h"
+#include "hexmap/algorithms/voxel_blocks.h"
+#include "hexmap/core/errors.h"
+#include "hexmap/io/io.h"
+#include "test_data.h"
+
+namespace hexmap {
+namespace {
+
+/// Euler characteristic V - E + F of the exterior quads of a block structure (2 for a sphere's
+/// topology, 0 for a torus').
+int exterior_euler_characteristic(const BlockStructure& b)
+{
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    std::set<std::pair<int, int>> edges;
+    for (const BlockFace& f : t.exterior_faces)
+        for (int k = 0; k < 4; ++k)
+            edges.insert({std::min(f.v[k], f.v[(k + 1) % 4]), std::max(f.v[k], f.v[(k + 1) % 4])});
+    return static_cast<int>(t.exterior_vertices.size()) - static_cast<int>(edges.size()) +
+           static_cast<int>(t.exterior_faces.size());
+}
+
+double max_exterior_distance(const BlockStructure& b, const SurfaceIndex& s)
+{
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    double worst = 0;
+    for (int v : t.exterior_vertices)
+        worst = std::max(worst, s.closest_point(b.points[v]).distance);
+    return worst;
+}
+
+TEST(VoxelBlocksTest, EllipsoidGivesAValidPillowedTemplateOnItsSurface)
+{
+    const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
+    VoxelOptions o;
+    o.block_size = 8;
+    const VoxelBlocksResult r = make_voxel_blocks(s, o);
+    EXPECT_GT(r.core_blocks, 10);
+    EXPECT_GT(r.pillow_blocks, 0);
+    EXPECT_EQ(r.core_blocks + r.pillow_blocks, static_cast<int>(r.blocks.blocks.size()));
+    EXPECT_EQ(r.inverted_blocks, 0);
+    EXPECT_GT(r.min_scaled_jacobian, 0.2);
+    EXPECT_DOUBLE_EQ(r.min_scaled_jacobian, min_scaled_jacobian(r.blocks.points, r.blocks.blocks));
+    const SurfaceIndex index(s);
+    EXPECT_LT(max_exterior_distance(r.blocks, index), 1e-6 * index.diagonal());
+    // The pillow layer: no block has two exterior faces, so no element will have two faces on the surface.
+    const PillowNeed need = pillow_need(r.blocks);
+    EXPECT_EQ(need.blocks_with_two_exterior_faces, 0);
+    EXPECT_FALSE(need.needed());
+    EXPECT_EQ(exterior_euler_characteristic(r.blocks), 2);
+    EXPECT_TRUE(seed_conflicts(r.blocks.blocks, r.blocks.seeds).empty());
+    // Deterministic.
+    const VoxelBlocksResult again = make_voxel_blocks(s, o);
+    EXPECT_EQ(again.blocks.blocks, r.blocks.blocks);
+    EXPECT_EQ(again.blocks.points, r.blocks.points);
+}
+
+TEST(VoxelBlocksTest, TorusKeepsItsHoleWhenTheBlocksAreSmallerThanIt)
+{
+    const TriangleSurface s = test::make_torus(30, 10);
+    VoxelOptions o;
+    o.block_size = 5;
+    const VoxelBlocksResult r = make_voxel_blocks(s, o);
+    EXPECT_EQ(r.inverted_blocks, 0);
+    EXPECT_EQ(exterior_euler_characteristic(r.blocks), 0); // genus 1
+    // The centre of the hole is outside the blocks.
+    const HexTopology t = hex_topology(r.blocks.blocks, static_cast<int>(r.blocks.points.size()));
+    const SurfaceIndex blocks_surface(exterior_surface(r.blocks.points, t));
+    EXPECT_FALSE(blocks_surface.inside(Vec3::Zero()));
+    EXPECT_TRUE(blocks_surface.inside(Vec3(30, 0, 0)));
+}
+
+TEST(VoxelBlocksTest, WithoutPillowEveryCubeIsABlock)
+{
+    const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
+    VoxelOptions o;
+    o.block_size = 8;
+    o.pillow = false;
+    const VoxelBlocksResult r = make_voxel_blocks(s, o);
+    EXPECT_EQ(r.pillow_blocks, 0);
+    EXPECT_EQ(r.core_blocks, static_cast<int>(r.blocks.blocks.size()));
+    EXPECT_TRUE(pillow_need(r.blocks).needed());
+}
+
+TEST(VoxelBlocksTest, RejectsUnusableOptions)
+{
+    VoxelOptions o;
+    o.block_size = 500; // one cube, centred in the torus's hole
+    EXPECT_THROW(make_voxel_blocks(test::make_torus(30, 10), o), InvalidInput);
+    const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
+    o.block_size = -1;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.block_size = 8;
+    o.pillow_thickness = 0.7;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    EXPECT_THROW(make_voxel_blocks(TriangleSurface{}, VoxelOptions{}), InvalidInput);
+}
+
+TEST(PillowNeedTest, BoxGridNeedsItAndItsPillowedFormDoesNot)
+{
+    const BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3::Zero(), Vec3(3, 3, 3));
+    const PillowNeed need = pillow_need(b);
+    EXPECT_EQ(need.blocks_with_two_exterior_faces, 20); // all but the centre and the 6 face centres
+    EXPECT_TRUE(need.needed());
+    // A single block pillowed: exterior creases at the box edges (90 degrees) remain.
+    const BlockStructure one = test::make_box_blocks(1, 1, 1, Vec3::Zero(), Vec3(1, 1, 1));
+    const PillowNeed p = pillow_need(pillow_blocks(one));
+    EXPECT_EQ(p.blocks_with_two_exterior_faces, 0);
+    EXPECT_EQ(p.exterior_edges, 12);
+    EXPECT_EQ(p.creases, 12);
+}
+
+TEST(HarmonicTest, SpreadsLinearlyAlongAChain)
+{
+    // A chain of 11 vertices with the ends fixed at 0 and 10: the harmonic field is linear.
+    std::vector<std::vector<int>> nbr(11);
+    for (int i = 0; i + 1 < 11; ++i) {
+        nbr[i].push_back(i + 1);
+        nbr[i + 1].push_back(i);
+    }
+    std::vector<Vec3> d(11, Vec3::Zero());
+    d[10] = Vec3(10, -5, 0);
+    std::vector<char> fixed(11, 0);
+    fixed[0] = fixed[10] = 1;
+    spread_harmonically(d, nbr, fixed, 2000);
+    for (int i = 0; i < 11; ++i)
+        EXPECT_NEAR((d[i] - Vec3(i, -0.5 * i, 0)).norm(), 0.0, 1e-4) << i;
+}
+
+TEST(HarmonicTest, EdgeNeighboursOfOneHex)
+{
+    const BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3::Zero(), Vec3(1, 1, 1));
+    const auto nbr = hex_edge_neighbours(b.blocks, 8);
+    for (const auto& n : nbr)
+        EXPECT_EQ(n.size(), 3u);
+}
+
+TEST(MorphTest, SphereOntoEllipsoidCarriesTheBlocksWithoutFolding)
+{
+    const TriangleSurface sphere = test::make_ellipsoid(20, 20, 20);
+    const TriangleSurface target = test::make_ellipsoid(26, 18, 14);
+    BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(-10, -10, -10), Vec3(10, 10, 10));
+    const SurfaceIndex index(target);
+    const MorphResult r = morph_onto(sphere.points, index, b.points, &b.blocks);
+    EXPECT_GT(r.rms_before, 3.0);
+    EXPECT_LT(r.rms_after, 0.25 * r.rms_before);
+    EXPECT_GT(r.min_block_quality, 0.1);
+    EXPECT_TRUE(blocks_below(b.points, b.blocks, 0.0).empty());
+    // The blocks were stretched along x and squeezed along z, as the bone was.
+    const BoundingBox box = bounding_box(b.points);
+    EXPECT_GT(box.max.x() - box.min.x(), 20.0);
+    EXPECT_LT(box.max.z() - box.min.z(), 20.0);
+    EXPECT_EQ(r.samples.size(), sphere.points.size());
+}
+
+TEST(MorphTest, RejectsBadOptions)
+{
+    const TriangleSurface s = test::make_ellipsoid(20, 20, 20);
+    const SurfaceIndex index(s);
+    std::vector<Vec3> none;
+    MorphOptions o;
+    o.step = 0;
+    EXPECT_THROW(morph_onto(s.points, index, none, nullptr, o), InvalidInput);
+    EXPECT_THROW(morph_onto(std::vector<Vec3>(3, Vec3::Zero()), index, none, nullptr), InvalidInput);
+}
+
+TriangleSurface load_bone(const std::filesystem::path& p)
+{
+    TriangleSurface s = io::read_surface(p);
+    prepare_surface(s, p.string());
+    return s;
+}
+
+// Femur population: one voxel template of a right femur onto other right femurs and onto a
+// mirrored left femur. Every mesh is valid and has the same nodes, elements and connectivity.
+TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
+{
+    HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
+    HEXMAP_REQUIRE_SHARED(icl, "femur/staple_ICL_MRI_femur_r.stl");
+    HEXMAP_REQUIRE_SHARED(mc22_l, "femur/staple_MC22_femur_l.stl");
+    const TriangleSurface ts = load_bone(tlem);
+    VoxelOptions vo;
+    vo.block_size = 8;
+    const VoxelBlocksResult t = make_voxel_blocks(ts, vo);
+    ASSERT_EQ(t.inverted_blocks, 0);
+    const TriangleSurface targets[] = {load_bone(icl), transformed(load_bone(mc22_l), mirror_transform(0))};
+    std::vector<PipelineResult> runs;
+    for (const TriangleSurface& target : targets) {
+        runs.push_back(run_pipeline(t.blocks, &ts, target));
+        const PipelineResult& r = runs.back();
+        EXPECT_EQ(r.failed_stage, PipelineStage::none) << r.failure;
+        EXPECT_EQ(r.quality_improved.sj_nonpositive.count, 0);
+        EXPECT_FALSE(r.pillowed);
+        std::printf("femur: %zu nodes, %zu elements, min SJ %.3f -> %.3f, surface to mesh mean %.3f max %.3f mm\n",
+                    r.mesh.mesh.points.size(), r.mesh.mesh.elements.size(), r.quality_meshed.min_scaled_jacobian,
+                    r.quality_improved.min_scaled_jacobian, r.fidelity.surface_to_mesh.mean,
+                    r.fidelity.surface_to_mesh.max);
+    }
+    ASSERT_EQ(runs[0].mesh.mesh.points.size(), runs[1].mesh.mesh.points.size());
+    EXPECT_EQ(runs[0].mesh.mesh.elements, runs[1].mesh.mesh.elements);
+    EXPECT_EQ(runs[0].mesh.mesh.block_of, runs[1].mesh.mesh.block_of);
+}
+
+} // namespace
+} // namespace hexmap
