@@ -1,4 +1,5 @@
-// Prints per-stage times of `map` for the thesis's phalanx cases and a femur pair.
+// Prints per-stage times of `map` and of the whole chain for the thesis's phalanx cases and a
+// femur pair (a voxel template made on one femur, mapped onto another).
 // Figures are wall-clock seconds on this machine, the median of several runs.
 #include <algorithm>
 #include <chrono>
@@ -8,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/pipeline.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/surface_check.h"
+#include "hexmap/algorithms/voxel_blocks.h"
 #include "hexmap/io/io.h"
 
 namespace fs = std::filesystem;
@@ -107,12 +108,18 @@ int main()
     if (fs::exists(fa) && fs::exists(fb)) {
         const auto femur_a = load(fa);
         targets.push_back(load(fb));
-        hexmap::OgridOptions og;
-        og.slabs = 10;
-        const auto raw = hexmap::make_ogrid_blocks(femur_a, og);
-        hexmap::MapOptions fit_only;
-        fit_only.register_first = false;
-        const auto fitted = hexmap::map_blocks(raw, femur_a, nullptr, fit_only).blocks; // template on its own bone
+        hexmap::VoxelOptions vo;
+        vo.block_size = 8;
+        std::vector<double> t;
+        hexmap::VoxelBlocksResult v;
+        for (int i = 0; i < runs; ++i) {
+            const auto t0 = std::chrono::steady_clock::now();
+            v = hexmap::make_voxel_blocks(femur_a, vo);
+            t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::printf("%-28s blocks %4zu  total %.3f s  | min SJ %.3f, inverted %d\n", "femur voxel template (8 mm)",
+                    v.blocks.blocks.size(), median(t), v.min_scaled_jacobian, v.inverted_blocks);
+        const hexmap::BlockStructure fitted = v.blocks; // template on its own bone
         run_map("femur TLEM2_MRI -> ICL_MRI", fitted, femur_a, targets.back());
     } else {
         std::printf("femur pair: not on this machine, skipped\n");
