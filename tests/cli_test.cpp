@@ -17,6 +17,8 @@
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/io/io.h"
 #include "hexmap/io/mesh_io.h"
+#include "hexmap/algorithms/block_templates.h"
+#include "hexmap/algorithms/seeding.h"
 #include "test_data.h"
 
 namespace hexmap {
@@ -267,6 +269,39 @@ TEST_F(CliTest, SlowRunWithAMirroredTarget)
     EXPECT_GT(q.total_volume, 0.0);
     BoundingBox b = bounding_box(mesh.points), t = bounding_box(left.points);
     EXPECT_LT((b.center() - t.center()).norm(), 0.05 * t.diagonal());
+}
+
+TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
+{
+    const fs::path out = dir_ / "t.vtk";
+    const Outcome r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel --block-size 400 -o " +
+                             out.string());
+    // One cube inside the bone and its pillow layer cannot take the bone's shape.
+    EXPECT_EQ(r.code, 6) << r.err;
+    EXPECT_NE(r.err.find("inverted block"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("nothing written"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+// A voxel template made on one phalanx, run onto another person's phalanx.
+TEST_F(CliTest, SlowVoxelTemplateOfOnePhalanxOntoAnother)
+{
+    HEXMAP_REQUIRE_SHARED(target, "phalanx/openhands_index_mean_proximal.stl");
+    const fs::path templ = dir_ / "voxel.vtk", out = dir_ / "run";
+    const std::string own = ex("opensim_mobl_r_index_proximal.stl");
+    Outcome r = hexmap("blocks " + own + " --kind voxel --block-size 2 -o " + templ.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const BlockStructure t = io::read_blocks(templ);
+    EXPECT_FALSE(pillow_need(t).needed());
+    r = hexmap("run --template " + templ.string() + " --template-surface " + own + " --target " + target.string() +
+               " -o " + out.string() + " --no-figures");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(out / "report.json");
+    nlohmann::json rep;
+    in >> rep;
+    EXPECT_TRUE(rep["verdict"]["pass"].get<bool>()) << rep["verdict"].dump();
+    EXPECT_FALSE(rep["blocks"]["pillow_layer_added"].get<bool>());
+    EXPECT_EQ(rep["elements"].get<long long>(), element_count(t.seeds)); // the template's own seeds
 }
 
 } // namespace

@@ -274,7 +274,12 @@ int run_run(const RunArgs& a, const Console& con)
                                     shell_quote(fa.target.string()) + " --blocks " + shell_quote(fa.blocks.string()) +
                                     " --mesh " + shell_quote(fa.mesh.string()) + " --report " +
                                     shell_quote(fa.report.string()) + " -o " + shell_quote(fa.output.string());
-            if (std::system(cmd.c_str()) != 0)
+            // xvfb-run -a can lose a race for a display number with another one starting at the
+            // same moment; a second or third try then gets a free one.
+            bool rendered = false;
+            for (int attempt = 0; attempt < 3 && !rendered; ++attempt)
+                rendered = std::system(cmd.c_str()) == 0;
+            if (!rendered)
                 con(MessageKind::warning, "the figures could not be rendered (xvfb-run failed)");
         } else {
             con(MessageKind::warning, "no display and no xvfb-run: figures skipped (install xvfb or use --no-figures)");
