@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "hexmap/core/errors.h"
 #include "hexmap/core/hex.h"
@@ -210,6 +211,59 @@ public:
         return false;
     }
 
+    // Direct search on the worst scaled Jacobian around v (compass directions, for a surface
+    // vertex in its tangent plane and put back on the surface, steps from a quarter of the
+    // shortest edge down to 1/128 of it); true if the worst rose.
+    bool polish(int v)
+    {
+        if (role(v) == VertexRole::fixed || incident_[v].empty())
+            return false;
+        double e0 = 0, w0 = 0;
+        local(v, e0, w0);
+        if (w0 >= opt_.target_quality)
+            return false;
+        const double min_edge = min_incident_edge(v);
+        if (!(min_edge > 0) || !std::isfinite(min_edge))
+            return false;
+        const Vec3 x0 = pts_[v];
+        std::vector<Vec3> dirs;
+        if (role(v) == VertexRole::on_surface) {
+            const Vec3 n = surface_->triangle_unit_normal(surface_->closest_point(x0).triangle);
+            const Vec3 t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+            for (double a = 0; a < 2 * std::numbers::pi - 1e-9; a += std::numbers::pi / 4)
+                dirs.push_back(std::cos(a) * t1 + std::sin(a) * t2);
+        } else {
+            for (int k = 0; k < 3; ++k)
+                for (double sgn : {1.0, -1.0}) {
+                    Vec3 d = Vec3::Zero();
+                    d[k] = sgn;
+                    dirs.push_back(d);
+                }
+        }
+        for (double step = 0.25 * min_edge; step > min_edge / 128.0; step *= 0.5) {
+            double best = w0;
+            Vec3 best_x = x0;
+            for (const Vec3& d : dirs) {
+                Vec3 x = x0 + step * d;
+                if (role(v) == VertexRole::on_surface)
+                    x = surface_->closest_point(x).point;
+                pts_[v] = x;
+                double e1 = 0, w1 = 0;
+                local(v, e1, w1);
+                if (w1 > best + 1e-9 && min_incident_edge(v) >= 0.25 * start_edge_[v]) {
+                    best = w1;
+                    best_x = x;
+                }
+            }
+            if (best > w0) {
+                pts_[v] = best_x;
+                return true;
+            }
+        }
+        pts_[v] = x0;
+        return false;
+    }
+
     HexOptimizationResult run(const ProgressCallback& progress)
     {
         HexOptimizationResult r;
@@ -290,6 +344,34 @@ public:
                        "optimisation sweep " + std::to_string(r.sweeps + 1) + ": min scaled Jacobian " +
                            std::to_string(m) + ", " + std::to_string(inv) + " inverted");
             }
+        }
+        // Polishing: direct search on the worst element around each vertex still below the
+        // target, while the minimum keeps rising.
+        best_min = m;
+        best_sweep = 0;
+        for (int sweep = 0; sweep < opt_.max_sweeps && any_bad; ++sweep, ++r.sweeps) {
+            std::vector<char> did_move(pts_.size(), 0);
+            for (const std::vector<int>& group : colour_groups_)
+                tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
+                    const int v = group[i];
+                    if (active[v])
+                        did_move[v] = polish(v) ? 1 : 0;
+                });
+            const int moved = static_cast<int>(std::count(did_move.begin(), did_move.end(), 1));
+            r.moves += moved;
+            if (moved == 0)
+                break;
+            any_bad = mark_bad();
+            if (m > best_min + 1e-3) {
+                best_min = m;
+                best_sweep = sweep;
+            } else if (sweep - best_sweep >= opt_.patience) {
+                break;
+            }
+            if (progress && (sweep % 10) == 9)
+                report(progress, MessageKind::info,
+                       "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " + std::to_string(m) +
+                           ", " + std::to_string(inv) + " inverted");
         }
         summarize(r.min_quality_after, r.inverted_after);
         r.target_reached = r.min_quality_after >= opt_.target_quality;
