@@ -365,7 +365,7 @@ public:
             if (m > best_min + 1e-3) {
                 best_min = m;
                 best_sweep = sweep;
-            } else if (sweep - best_sweep >= opt_.patience) {
+            } else if (inv == 0 && sweep - best_sweep >= opt_.patience) {
                 break;
             }
             if (progress && (sweep % 10) == 9)
