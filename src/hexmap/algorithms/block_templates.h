@@ -51,10 +51,11 @@ struct PillowNeed {
     int blocks_with_two_exterior_faces = 0; ///< their elements along the shared edge get two faces on the surface
     int creases = 0; ///< exterior edges whose two faces' normals differ by more than the crease angle
     int exterior_edges = 0;
-    /// A block with two exterior faces, or creases on more than a tenth of the exterior edges (a
-    /// structure of boxes; a fine structure fitted to a bone has a few at sharp features only,
-    /// and a second layer would only thin its elements).
-    [[nodiscard]] bool needed() const { return blocks_with_two_exterior_faces > 0 || 10 * creases > exterior_edges; }
+    /// A block with two exterior faces, or creases on more than a third of the exterior edges (a
+    /// structure of boxes; a fine structure fitted to a bone has creases at sharp features only,
+    /// fewer than a fifth of its edges on a vertebra, and a second layer would only thin its
+    /// elements).
+    [[nodiscard]] bool needed() const { return blocks_with_two_exterior_faces > 0 || 3 * creases > exterior_edges; }
 };
 
 /// Blocks with two or more exterior faces, and creases of the exterior (edges where the

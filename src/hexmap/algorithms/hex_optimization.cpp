@@ -365,8 +365,8 @@ public:
             if (m > best_min + 1e-3) {
                 best_min = m;
                 best_sweep = sweep;
-            } else if (inv == 0 && sweep - best_sweep >= opt_.patience) {
-                break;
+            } else if (sweep - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
+                break; // with inverted elements left, three times the patience
             }
             if (progress && (sweep % 10) == 9)
                 report(progress, MessageKind::info,

@@ -76,7 +76,9 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
     const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(o.max_points));
     r.rms_before = two_way_rms(source, target, t_all);
     double block_min = blocks ? min_scaled_jacobian(carried, *blocks) : 1.0;
-    const double floor = std::min(o.min_block_quality, 0.5 * block_min);
+    // Blocks may not get worse than this: the option, or half the start for blocks that start
+    // poorer, or 0.1 below the start for blocks that start inverted.
+    const double floor = block_min > 0 ? std::min(o.min_block_quality, 0.5 * block_min) : block_min - 0.1;
 
     const size_t ns = source.size();
     for (int level = 0; level < o.levels; ++level) {

@@ -22,7 +22,8 @@ struct MorphOptions {
     double step = 0.5;            ///< fraction of the smoothed pull applied per iteration, (0, 1]
     int max_points = 3000;        ///< points used from each surface (evenly strided), >= 10
     /// A step is halved (up to 4 times, then skipped) when it would take the worst carried
-    /// block's scaled Jacobian below the smaller of this and half its value at the start.
+    /// block's scaled Jacobian below the smaller of this and half its value at the start (below
+    /// the start minus 0.1 when that is not positive).
     double min_block_quality = 0.1;
 };
 

@@ -43,9 +43,17 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
         }
     }
     if (!r.map.inverted_blocks.empty()) {
-        r.failed_stage = PipelineStage::mapping;
-        r.failure = std::to_string(r.map.inverted_blocks.size()) + " block(s) inverted after mapping";
-        return r;
+        // Blocks that are only just flat may still mesh into elements that improvement can make
+        // valid (it has many more nodes to move); blocks turned inside out cannot.
+        if (r.map.min_scaled_jacobian < -options.max_block_flatness) {
+            r.failed_stage = PipelineStage::mapping;
+            r.failure = std::to_string(r.map.inverted_blocks.size()) + " block(s) inverted after mapping (worst scaled Jacobian " +
+                        std::to_string(r.map.min_scaled_jacobian) + ")";
+            return r;
+        }
+        report(progress, MessageKind::warning,
+               std::to_string(r.map.inverted_blocks.size()) + " block(s) flat after mapping (worst scaled Jacobian " +
+                   std::to_string(r.map.min_scaled_jacobian) + "); meshing them and leaving the rest to improvement");
     }
 
     report(progress, MessageKind::stage, "mesh");

@@ -27,6 +27,9 @@ struct PipelineOptions {
     double min_plausible_scale = 0.05; ///< registration scales outside [min, 1/min] are refused
     /// Registration residuals (RMS, either way) above this fraction of the target's diagonal are refused.
     double max_residual_fraction = 0.1;
+    /// Mapped blocks with a scaled Jacobian in [-max_block_flatness, 0] are meshed all the same
+    /// (the final check on the elements decides); below that the chain stops.
+    double max_block_flatness = 0.05;
 };
 
 /// Which stage a pipeline failure belongs to.

@@ -7,6 +7,7 @@
 #include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/mapping.h"
+#include "hexmap/algorithms/morph.h"
 #include "hexmap/algorithms/registration.h"
 #include "hexmap/algorithms/seeding.h"
 #include "hexmap/algorithms/spatial.h"
@@ -326,6 +327,21 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         po.thickness = options.pillow_thickness;
         b = pillow_blocks(b, po);
         r.pillow_blocks = static_cast<int>(b.blocks.size()) - r.core_blocks;
+    }
+    // The rounded staircase goes most of the way by a smooth morph (no crossing normals in
+    // pits and thin parts), then onto the surface by displacement mapping.
+    {
+        const HexTopology topo = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+        MorphOptions mo;
+        mo.levels = 3;
+        mo.initial_width = 3.0 * h / index.diagonal();
+        mo.final_width = 0.75 * h / index.diagonal();
+        mo.max_points = 6000;
+        const MorphResult m = morph_onto(sample_exterior_faces(b, topo, 2), index, b.points, &b.blocks, mo, progress);
+        report(progress, MessageKind::info,
+               "morph onto the surface: two-way RMS " + std::to_string(m.rms_before) + " -> " +
+                   std::to_string(m.rms_after) + " mm, " + std::to_string(m.iterations) + " iterations, " +
+                   std::to_string(m.steps_halved) + " step(s) halved, worst block " + std::to_string(m.min_block_quality));
     }
     FitOptions fo;
     fo.harmonic_interior = true;
