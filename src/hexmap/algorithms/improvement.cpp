@@ -2,7 +2,10 @@
 
 #include <algorithm>
 
+#include <tbb/parallel_for.h>
+
 #include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/enclose.h"
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/core/errors.h"
 
@@ -19,6 +22,61 @@ void min_and_inverted(const HexMesh& m, double& min_sj, int& inverted)
         min_sj = std::min(min_sj, q);
         inverted += q <= 0;
     }
+}
+
+double worst_around(const HexMesh& m, const std::vector<int>& elements)
+{
+    double w = 1;
+    for (int e : elements)
+        w = std::min(w, hex_scaled_jacobian(hex::corners_of(m.points, m.elements[e])));
+    return w;
+}
+
+/// One pass of gap closing (see ImproveOptions::gap_distance); returns the nodes moved.
+std::vector<int> close_gaps(HexMesh& m, const std::vector<int>& boundary, const std::vector<std::vector<int>>& incident,
+                            const SurfaceIndex& surface, double gap)
+{
+    const HexTopology topo = hex_topology(m.elements, static_cast<int>(m.points.size()));
+    const SurfaceIndex mesh_boundary(exterior_surface(m.points, topo));
+    const std::vector<Vec3>& sp = surface.surface().points;
+    std::vector<double> dist(sp.size());
+    tbb::parallel_for(size_t(0), sp.size(), [&](size_t i) { dist[i] = mesh_boundary.closest_point(sp[i]).distance; });
+    std::vector<std::pair<double, int>> far;
+    for (size_t i = 0; i < sp.size(); ++i)
+        if (dist[i] > gap)
+            far.emplace_back(-dist[i], static_cast<int>(i));
+    std::vector<int> moved_nodes;
+    if (far.empty())
+        return moved_nodes;
+    std::sort(far.begin(), far.end()); // farthest first
+    std::vector<Vec3> bp;
+    for (int i : boundary)
+        bp.push_back(m.points[i]);
+    const PointIndex nearest(bp);
+    std::vector<char> moved(boundary.size(), 0);
+    for (const auto& [negd, i] : far) {
+        // The nearest boundary nodes, up to four, until one can go there.
+        auto near = nearest.within(sp[i], -3.0 * negd);
+        if (near.size() > 4)
+            near.resize(4);
+        for (const auto& [kk, d2] : near) {
+            const auto k = static_cast<size_t>(kk);
+            if (moved[k])
+                break; // that part of the boundary has just been moved
+            const int node = boundary[k];
+            const Vec3 x0 = m.points[node];
+            const double w0 = worst_around(m, incident[node]);
+            m.points[node] = sp[i];
+            const double w1 = worst_around(m, incident[node]);
+            if (w1 > 0 && w1 >= std::min(w0, 0.3)) {
+                moved[k] = 1;
+                moved_nodes.push_back(node);
+                break;
+            }
+            m.points[node] = x0;
+        }
+    }
+    return moved_nodes;
 }
 
 } // namespace
@@ -76,6 +134,23 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                 mesh.points[boundary[k]] = surface.closest_point(0.5 * (bp[k] + target)).point;
             }
     }
+    std::vector<std::vector<int>> incident(mesh.points.size());
+    for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
+        for (int v : mesh.elements[e])
+            incident[v].push_back(e);
+    auto gaps = [&]() {
+        std::vector<int> moved;
+        if (options.gap_distance > 0 && !boundary.empty())
+            for (int pass = 0; pass < options.gap_passes; ++pass) {
+                const std::vector<int> n = close_gaps(mesh, boundary, incident, surface, options.gap_distance);
+                moved.insert(moved.end(), n.begin(), n.end());
+                if (n.empty())
+                    break;
+            }
+        r.gap_moves += static_cast<int>(moved.size());
+        return moved;
+    };
+    gaps();
     int inv = 0;
     min_and_inverted(mesh, r.min_sj_before, inv);
     report(progress, MessageKind::info,
@@ -86,6 +161,21 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     o.target_quality = options.target_min_sj;
     o.max_sweeps = options.max_sweeps;
     r.optimization = optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
+    // Optimisation slides boundary nodes off rims again: close the gaps once more and let the
+    // optimiser tidy up after that.
+    if (const std::vector<int> pinned = gaps(); !pinned.empty()) {
+        // The nodes just put on rims and into pits stay there.
+        std::vector<VertexRole> roles2 = roles;
+        for (int v : pinned)
+            roles2[v] = VertexRole::fixed;
+        const HexOptimizationResult second = optimize_hexes(mesh.points, mesh.elements, roles2, &surface, o, progress);
+        r.optimization.sweeps += second.sweeps;
+        r.optimization.moves += second.moves;
+        r.optimization.min_quality_after = second.min_quality_after;
+        r.optimization.inverted_after = second.inverted_after;
+        r.optimization.target_reached = second.target_reached;
+    }
+    report(progress, MessageKind::info, "gap closing: " + std::to_string(r.gap_moves) + " boundary node move(s)");
     min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
     if (r.min_sj_after < r.min_sj_input) {
         mesh.points = input;

@@ -22,6 +22,13 @@ struct ImproveOptions {
     /// to the area centroid of the surface points nearer to it than to any other boundary node
     /// (a Lloyd step on the surface), so parts of the bone that no node reached pull nodes in.
     int coverage_passes = 8;
+    /// Gap closing, after coverage relaxation: each surface vertex farther than this (mm) from
+    /// the mesh boundary pulls one of its nearest boundary nodes onto itself, when the elements
+    /// around that node stay valid and at least as good as the smaller of their worst before and
+    /// 0.3; after optimisation once more, those nodes then staying where they are. This brings
+    /// nodes onto sharp rims and into pits that relaxation leaves short. 0: off.
+    double gap_distance = 0.5;
+    int gap_passes = 3; ///< passes of gap closing (each rebuilds the mesh boundary)
 };
 
 /// Outcome of improve_mesh.
@@ -33,6 +40,7 @@ struct ImproveResult {
     int inverted_after = 0;
     bool goal_reached = false; ///< min_sj_after >= target_min_sj
     bool kept_input = false;   ///< the result was worse than the input, so the input was returned
+    int gap_moves = 0;         ///< boundary nodes moved by gap closing
     HexOptimizationResult optimization;
     int below_goal_count = 0;    ///< elements still below the goal
     std::vector<int> below_goal; ///< the worst of them (at most 100, worst first)
