@@ -126,6 +126,8 @@ struct PhalanxCase {
     const char* target;
 };
 
+void PrintTo(const PhalanxCase& c, std::ostream* os) { *os << c.name; }
+
 class PhalanxMapping : public ::testing::TestWithParam<PhalanxCase> {};
 
 // The thesis's cases 1 and 2 with IA-FEMesh's own template.

@@ -81,6 +81,9 @@ struct MetricCase {
     std::optional<bool> distorted;
 };
 
+// gtest prints a parameter with this instead of its raw bytes.
+void PrintTo(const MetricCase& c, std::ostream* os) { *os << c.name; }
+
 MetricCase sheared(const std::string& name, double theta_deg)
 {
     // Edge c leans by theta from a in the a-c plane: every corner and the centre see columns of

@@ -42,6 +42,8 @@ struct Case {
     bool scale;
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 class RecoveryTest : public ::testing::TestWithParam<Case> {};
 
 // A known random transform applied to the real phalanx is recovered to 1e-3 of the diagonal.
