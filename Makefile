@@ -27,7 +27,7 @@ demo: configure
 	cmake --build $(BUILD) -j $(JOBS) --target hexmap_cli
 	$(BUILD)/hexmap run --template $(EXAMPLE)/1P_4Box_Gaus05Hypercube.vtk \
 	  --template-surface $(EXAMPLE)/iafemesh_1P-SC05030303R_hexmesh_boundary.stl \
-	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 4000 -o $(DEMO_OUT) --force
+	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 5000 -o $(DEMO_OUT) --force
 	@echo "Outputs in $(DEMO_OUT)/: blocks.vtk (mapped building blocks), mesh.vtu (ParaView), mesh.inp"
 	@echo "(Abaqus/CalculiX), report.md and report.json (every figure), figures/ (pictures)."
 

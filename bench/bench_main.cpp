@@ -127,6 +127,6 @@ int main()
     std::printf("\nrun (map, pillow + mesh, quality, improve; one run each, seconds per stage):\n");
     for (size_t i = 0; i < mapped.size(); ++i)
         bench_pipeline(mapped[i].first, templates[i], template_surfaces[i], targets[i],
-                       mapped[i].first.rfind("femur", 0) == 0 ? 15000 : 4000);
+                       mapped[i].first.rfind("femur", 0) == 0 ? 15000 : 5000);
     return 0;
 }

@@ -195,7 +195,7 @@ std::pair<int, double> png_stats(const fs::path& p, std::vector<double>* grey = 
 TEST_F(CliTest, SlowRunOnTheBundledExample)
 {
     const fs::path out = dir_ / "run";
-    const Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) + " --elements 4000");
+    const Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) + " --elements 5000");
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* f : {"blocks.vtk", "mesh.vtu", "mesh.inp", "report.json", "report.md"})
         EXPECT_TRUE(fs::exists(out / f)) << f;
@@ -232,7 +232,7 @@ TEST_F(CliTest, SlowRunOntoADistalPhalanxPasses)
 {
     HEXMAP_REQUIRE_SHARED(distal, "phalanx/opensim_mobl_r_index_distal.stl");
     const fs::path out = dir_ / "run";
-    const Outcome r = hexmap(run_args(distal.string(), out) + " --elements 4000 --no-figures");
+    const Outcome r = hexmap(run_args(distal.string(), out) + " --elements 5000 --no-figures");
     ASSERT_EQ(r.code, 0) << r.err;
     std::ifstream in(out / "report.json");
     nlohmann::json rep;

@@ -125,6 +125,22 @@ TEST(PillowNeedTest, BoxGridNeedsItAndItsPillowedFormDoesNot)
     EXPECT_EQ(p.creases, 12);
 }
 
+TEST(PillowNeedTest, SeedsForAPillowedCountHitTheCountWithTheLayer)
+{
+    const BlockStructure b = test::make_box_blocks(2, 2, 3, Vec3::Zero(), Vec3(20, 20, 30));
+    for (long long n : {4000LL, 20000LL}) { // fine enough for whole node counts to come close
+        BlockStructure s = b;
+        s.seeds = seeds_for_pillowed_count(b, n);
+        EXPECT_TRUE(seed_conflicts(s.blocks, s.seeds).empty());
+        const long long with_layer = element_count(pillow_blocks(s).seeds);
+        EXPECT_NEAR(static_cast<double>(with_layer), static_cast<double>(n), 0.15 * static_cast<double>(n)) << n;
+        // Without the correction the layer adds its elements on top.
+        BlockStructure plain = b;
+        plain.seeds = seeds_for_element_count(b, n);
+        EXPECT_GT(element_count(pillow_blocks(plain).seeds), with_layer) << n;
+    }
+}
+
 TEST(HarmonicTest, SpreadsLinearlyAlongAChain)
 {
     // A chain of 11 vertices with the ends fixed at 0 and 10: the harmonic field is linear.

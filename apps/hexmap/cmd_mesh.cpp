@@ -61,13 +61,13 @@ int run_mesh(const MeshArgs& a, const Console& con)
     const SurfaceIndex index(surface);
 
     con(MessageKind::stage, "seeding");
+    const bool pillow = !a.no_pillow && pillow_need(blocks).needed();
     if (a.element_size > 0)
         blocks.seeds = seeds_from_element_size(blocks, a.element_size);
     else if (a.elements > 0)
-        blocks.seeds = seeds_for_element_count(blocks, a.elements);
+        blocks.seeds = pillow ? seeds_for_pillowed_count(blocks, a.elements) : seeds_for_element_count(blocks, a.elements);
     else if (a.fix_seeds)
         blocks.seeds = make_seeds_consistent(blocks.blocks, blocks.seeds);
-    const bool pillow = !a.no_pillow && pillow_need(blocks).needed();
     if (pillow) {
         blocks = pillow_blocks(blocks);
         con(MessageKind::info, "pillowed: " + std::to_string(blocks.blocks.size()) + " blocks");
@@ -253,7 +253,7 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
         ->required();
     c->add_option("--surface", a->surface, "bone surface the mesh boundary goes onto, mm")->required();
     auto* es = c->add_option("--element-size", a->element_size, "element size in mm (seeds from it)")->check(positive());
-    auto* ne = c->add_option("--elements", a->elements, "about this many elements (before the pillow layer)")->check(positive());
+    auto* ne = c->add_option("--elements", a->elements, "about this many elements in the mesh (pillow layer included)")->check(positive());
     es->excludes(ne);
     c->add_flag("--no-fit", a->no_fit,
                 "mesh the blocks as they are (default: first fit their exterior vertices onto the surface, interior by spline)");

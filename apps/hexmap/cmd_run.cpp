@@ -325,7 +325,7 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_option("--target", a->target, "the subject's bone surface, mm")->required();
     c->add_option("-o,--output", a->outdir, "output directory")->required();
     auto* es = c->add_option("--element-size", a->element_size, "element size in mm")->check(positive());
-    auto* ne = c->add_option("--elements", a->elements, "about this many elements (before the pillow layer)")->check(positive());
+    auto* ne = c->add_option("--elements", a->elements, "about this many elements in the mesh (pillow layer included)")->check(positive());
     es->excludes(ne);
     c->add_option("--mode", a->mode, "registration transform")
         ->check(CLI::IsMember({"rigid", "similarity", "affine"}))

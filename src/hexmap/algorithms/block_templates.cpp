@@ -1,6 +1,8 @@
 #include "hexmap/algorithms/block_templates.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <map>
 #include <numbers>
 
@@ -176,6 +178,27 @@ PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle)
         if (n.size() == 2 && n[0].dot(n[1]) < limit)
             ++need.creases;
     return need;
+}
+
+std::vector<Seed> seeds_for_pillowed_count(const BlockStructure& blocks, long long elements, const PillowOptions& options)
+{
+    BlockStructure b = blocks;
+    std::vector<Seed> best;
+    long long best_error = -1;
+    double target = static_cast<double>(elements);
+    for (int step = 0; step < 3; ++step) {
+        b.seeds = seeds_for_element_count(b, std::max(1LL, std::llround(target)));
+        const long long count = element_count(pillow_blocks(b, options).seeds);
+        const long long error = std::llabs(count - elements);
+        if (best_error < 0 || error < best_error) {
+            best_error = error;
+            best = b.seeds;
+        }
+        if (count <= 0 || error == 0)
+            break;
+        target *= static_cast<double>(elements) / static_cast<double>(count);
+    }
+    return best;
 }
 
 } // namespace hexmap

@@ -46,6 +46,12 @@ struct PillowOptions {
 /// \throw InvalidInput if the options are out of range or the structure has no seeds.
 BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& options = {});
 
+/// Seeds giving about `elements` elements once pillow_blocks (with `options`) has added its
+/// layer: seeds_for_element_count with its target corrected for the layer's elements (three
+/// fixed-point steps; the closest count wins).
+std::vector<Seed> seeds_for_pillowed_count(const BlockStructure& blocks, long long elements,
+                                           const PillowOptions& options = {});
+
 /// Where a structure needs a pillow layer before meshing on a smooth bone.
 struct PillowNeed {
     int blocks_with_two_exterior_faces = 0; ///< their elements along the shared edge get two faces on the surface

@@ -59,12 +59,12 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
     report(progress, MessageKind::stage, "mesh");
     const SurfaceIndex index(target);
     BlockStructure b = r.map.blocks;
+    const PillowNeed need = pillow_need(b);
+    r.pillowed = options.pillow && need.needed();
     if (options.element_size > 0)
         b.seeds = seeds_from_element_size(b, options.element_size);
     else if (options.elements > 0)
-        b.seeds = seeds_for_element_count(b, options.elements);
-    const PillowNeed need = pillow_need(b);
-    r.pillowed = options.pillow && need.needed();
+        b.seeds = r.pillowed ? seeds_for_pillowed_count(b, options.elements) : seeds_for_element_count(b, options.elements);
     report(progress, MessageKind::info, "pillow need: " + std::to_string(need.blocks_with_two_exterior_faces) +
                                             " block(s) with two exterior faces, " + std::to_string(need.creases) + " of " +
                                             std::to_string(need.exterior_edges) + " exterior edges at creases; " +

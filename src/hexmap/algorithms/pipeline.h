@@ -17,7 +17,7 @@ namespace hexmap {
 struct PipelineOptions {
     MapOptions map;
     double element_size = 0;   ///< mm; 0: use `elements` or the template's seeds
-    long long elements = 0;    ///< about this many elements (before the pillow layer); 0: see above
+    long long elements = 0;    ///< about this many elements (pillow layer included); 0: see above
     /// A layer of blocks under the surface (pillow_blocks), when the mapped structure needs one
     /// (pillow_need: a block with two exterior faces, or a crease of the exterior); a template
     /// with a pillow layer fitted to its bone gets none.
