@@ -2,6 +2,7 @@
 
 #include "fixtures.h"
 #include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/enclose.h"
 #include "hexmap/algorithms/improvement.h"
 #include "hexmap/algorithms/meshing.h"
 #include "hexmap/algorithms/quality.h"
@@ -23,10 +24,9 @@ HexMesh box_mesh(int n, const Vec3& lo, const Vec3& hi)
     return mesh_blocks(b, nullptr, {Projection::none}).mesh;
 }
 
-TEST(ImprovementTest, UntanglesATangledMesh)
+/// The surface of the cube [0, 4]^3, two triangles per side.
+TriangleSurface cube_surface()
 {
-    // A cube meshed 4x4x4 on the cube's own surface, with interior nodes scrambled: many
-    // elements inverted, boundary on the surface.
     TriangleSurface cube;
     const BlockStructure cb = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4));
     const HexTopology ct = hex_topology(cb.blocks, 8);
@@ -36,6 +36,14 @@ TEST(ImprovementTest, UntanglesATangledMesh)
         cube.triangles.push_back({f.v[0], f.v[1], f.v[2]});
         cube.triangles.push_back({f.v[0], f.v[2], f.v[3]});
     }
+    return cube;
+}
+
+TEST(ImprovementTest, UntanglesATangledMesh)
+{
+    // A cube meshed 4x4x4 on the cube's own surface, with interior nodes scrambled: many
+    // elements inverted, boundary on the surface.
+    const TriangleSurface cube = cube_surface();
     const SurfaceIndex idx(cube);
     HexMesh m = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
     const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
@@ -53,6 +61,39 @@ TEST(ImprovementTest, UntanglesATangledMesh)
     EXPECT_GT(min_sj(m), 0.3);
     for (int v : t.exterior_vertices)
         EXPECT_LT(idx.closest_point(m.points[v]).distance, 1e-3);
+}
+
+// The corner node of a cube mesh slid along the top face, away from the corner: the mesh
+// cuts the corner off. Gap closing brings a node back onto the corner; without it the corner
+// stays cut.
+TEST(ImprovementTest, GapClosingPutsANodeBackOnACutCorner)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    const Vec3 corner(4, 4, 4);
+    auto distance_to_mesh = [&](const HexMesh& m) {
+        const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
+        return SurfaceIndex(exterior_surface(m.points, t)).closest_point(corner).distance;
+    };
+    HexMesh cut = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    for (Vec3& p : cut.points)
+        if ((p - corner).norm() < 1e-12)
+            p = Vec3(3.3, 3.3, 4);
+    ASSERT_GT(distance_to_mesh(cut), 0.5);
+    ImproveOptions o;
+    o.coverage_passes = 0;
+    o.target_min_sj = 0.05; // the optimiser has nothing to do
+    o.gap_distance = 0;
+    HexMesh without = cut;
+    improve_mesh(without, idx, {}, o);
+    EXPECT_GT(distance_to_mesh(without), 0.5);
+    o.gap_distance = 0.5;
+    HexMesh with = cut;
+    const ImproveResult r = improve_mesh(with, idx, {}, o);
+    EXPECT_GE(r.gap_moves, 1);
+    EXPECT_LT(distance_to_mesh(with), 1e-9);
+    EXPECT_EQ(r.inverted_after, 0);
+    EXPECT_GE(r.min_sj_after, r.min_sj_input);
 }
 
 TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
