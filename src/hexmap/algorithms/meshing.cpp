@@ -256,8 +256,18 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
         if (!projecting || options.projection == Projection::none)
             return p;
         const ClosestPoint cp = surface->closest_point(p);
-        if (options.projection == Projection::normal && normal.squaredNorm() > 0) {
-            if (auto hit = surface->nearest_line_hit(p, normal, 3 * cp.distance + 0.01 * surface->diagonal()))
+        if (normal.squaredNorm() == 0)
+            return cp.point;
+        const double reach = 3 * cp.distance + 0.01 * surface->diagonal();
+        if (options.projection == Projection::normal) {
+            if (auto hit = surface->nearest_line_hit(p, normal, reach))
+                return hit->point;
+        } else if (surface->triangle_unit_normal(cp.triangle).dot(normal) < 0) {
+            // The closest point faces away from the block face: the far side of a plate thinner
+            // than the blocks. The hit along the normal, when it faces the right way, is the
+            // near side.
+            if (auto hit = surface->nearest_line_hit(p, normal, reach);
+                hit && surface->triangle_unit_normal(hit->triangle).dot(normal) > 0)
                 return hit->point;
         }
         return cp.point;

@@ -18,7 +18,9 @@ namespace hexmap {
 
 /// How exterior nodes are put on the surface.
 enum class Projection {
-    closest_point, ///< the closest point of the surface (IA-FEMesh's choice)
+    /// the closest point of the surface (IA-FEMesh's choice), unless it faces away from the
+    /// block face (the far side of a thin plate): then the hit along the normal
+    closest_point,
     normal,        ///< along the block face normal, falling back to the closest point
     none,          ///< leave nodes where transfinite interpolation puts them
 };
