@@ -129,6 +129,15 @@ public:
 
     [[nodiscard]] VertexRole role(int v) const { return roles_.empty() ? VertexRole::free : roles_[v]; }
 
+    // Puts v at x (a surface vertex back onto the surface) and measures the hexes around it;
+    // false if that collapses an edge at v.
+    bool trial(int v, const Vec3& x, double& energy, double& worst)
+    {
+        pts_[v] = role(v) == VertexRole::on_surface ? surface_->closest_point(x).point : x;
+        local(v, energy, worst);
+        return min_incident_edge(v) >= 0.25 * start_edge_[v];
+    }
+
     // One attempt to improve vertex v; true if it moved.
     bool improve(int v)
     {
@@ -173,16 +182,10 @@ public:
         const Vec3 dir = -g / gn;
         double step = opt_.initial_step * min_edge;
         for (int tries = 0; tries < 8; ++tries, step *= 0.5) {
-            Vec3 x = x0 + step * dir;
-            if (role(v) == VertexRole::on_surface)
-                x = surface_->closest_point(x).point;
-            pts_[v] = x;
             double e1 = 0, w1 = 0;
-            local(v, e1, w1);
             // Also refuse moves that collapse an edge at the vertex.
-            if (e1 < e0 && w1 >= w0 && min_incident_edge(v) >= 0.25 * start_edge_[v]) {
+            if (trial(v, x0 + step * dir, e1, w1) && e1 < e0 && w1 >= w0)
                 return true;
-            }
         }
         // The gradient step failed: try the mean of the edge neighbours (for a surface vertex,
         // of its surface neighbours, put back on the surface), whole and half way; this spreads
@@ -197,13 +200,8 @@ public:
         if (count > 0) {
             mean /= count;
             for (double f : {1.0, 0.5, 0.25}) {
-                Vec3 x = x0 + f * (mean - x0);
-                if (role(v) == VertexRole::on_surface)
-                    x = surface_->closest_point(x).point;
-                pts_[v] = x;
                 double e1 = 0, w1 = 0;
-                local(v, e1, w1);
-                if (e1 < e0 && w1 >= w0 && min_incident_edge(v) >= 0.25 * start_edge_[v])
+                if (trial(v, x0 + f * (mean - x0), e1, w1) && e1 < e0 && w1 >= w0)
                     return true;
             }
         }
@@ -244,15 +242,10 @@ public:
             double best = w0;
             Vec3 best_x = x0;
             for (const Vec3& d : dirs) {
-                Vec3 x = x0 + step * d;
-                if (role(v) == VertexRole::on_surface)
-                    x = surface_->closest_point(x).point;
-                pts_[v] = x;
                 double e1 = 0, w1 = 0;
-                local(v, e1, w1);
-                if (w1 > best + 1e-9 && min_incident_edge(v) >= 0.25 * start_edge_[v]) {
+                if (trial(v, x0 + step * d, e1, w1) && w1 > best + 1e-9) {
                     best = w1;
-                    best_x = x;
+                    best_x = pts_[v];
                 }
             }
             if (best > w0) {

@@ -33,10 +33,9 @@ double worst_around(const HexMesh& m, const std::vector<int>& elements)
 }
 
 /// One pass of gap closing (see ImproveOptions::gap_distance); returns the nodes moved.
-std::vector<int> close_gaps(HexMesh& m, const std::vector<int>& boundary, const std::vector<std::vector<int>>& incident,
-                            const SurfaceIndex& surface, double gap)
+std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vector<int>& boundary,
+                            const std::vector<std::vector<int>>& incident, const SurfaceIndex& surface, double gap)
 {
-    const HexTopology topo = hex_topology(m.elements, static_cast<int>(m.points.size()));
     const SurfaceIndex mesh_boundary(exterior_surface(m.points, topo));
     const std::vector<Vec3>& sp = surface.surface().points;
     std::vector<double> dist(sp.size());
@@ -91,11 +90,8 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     min_and_inverted(mesh, r.min_sj_input, r.inverted_input);
     const std::vector<Vec3> input = mesh.points;
 
-    std::vector<char> on = surface_nodes;
-    if (on.empty()) {
-        const HexTopology t = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
-        on = t.is_exterior;
-    }
+    const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
+    const std::vector<char> on = surface_nodes.empty() ? topo.is_exterior : surface_nodes;
     std::vector<VertexRole> roles(mesh.points.size(), VertexRole::free);
     for (size_t i = 0; i < on.size(); ++i)
         if (on[i]) {
@@ -142,7 +138,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         std::vector<int> moved;
         if (options.gap_distance > 0 && !boundary.empty())
             for (int pass = 0; pass < options.gap_passes; ++pass) {
-                const std::vector<int> n = close_gaps(mesh, boundary, incident, surface, options.gap_distance);
+                const std::vector<int> n = close_gaps(mesh, topo, boundary, incident, surface, options.gap_distance);
                 moved.insert(moved.end(), n.begin(), n.end());
                 if (n.empty())
                     break;

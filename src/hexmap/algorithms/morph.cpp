@@ -39,13 +39,13 @@ double two_way_rms(const std::vector<Vec3>& s, const SurfaceIndex& target, const
     return std::sqrt(sum / static_cast<double>(s.size() + t.size()));
 }
 
-/// The pull on each sample of `s`: half towards its closest target point, half the mean offset of
+/// The pull on each sample of `s` (indexed by `si`): half towards its closest target point, half the mean offset of
 /// the target samples that have it as their nearest sample (when there are any).
-std::vector<Vec3> pulls(const std::vector<Vec3>& s, const SurfaceIndex& target, const std::vector<Vec3>& t)
+std::vector<Vec3> pulls(const std::vector<Vec3>& s, const PointIndex& si, const SurfaceIndex& target,
+                        const std::vector<Vec3>& t)
 {
     std::vector<Vec3> forward(s.size());
     tbb::parallel_for(size_t(0), s.size(), [&](size_t j) { forward[j] = target.closest_point(s[j]).point - s[j]; });
-    const PointIndex si(s);
     std::vector<Vec3> back(s.size(), Vec3::Zero());
     std::vector<int> count(s.size(), 0);
     for (const Vec3& q : t) {
@@ -92,8 +92,8 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
                                                 ", kernel width " + std::to_string(sigma) + " mm");
         for (int it = 0; it < o.iterations; ++it) {
             const std::vector<Vec3> s = strided(source, m);
-            const std::vector<Vec3> pull = pulls(s, target, t);
             const PointIndex si(s);
+            const std::vector<Vec3> pull = pulls(s, si, target, t);
             const double radius = 3.0 * sigma, inv = 1.0 / (2 * sigma * sigma);
             auto field = [&](const Vec3& x) {
                 auto near = si.within(x, radius);

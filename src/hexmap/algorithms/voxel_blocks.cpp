@@ -4,6 +4,8 @@
 #include <cmath>
 #include <deque>
 
+#include <tbb/parallel_for.h>
+
 #include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/mapping.h"
@@ -279,13 +281,12 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     report(progress, MessageKind::stage, "occupancy");
     std::vector<double> winding(g.cells(), 0.0);
     VoxelBlocksResult r;
-    for (size_t c = 0; c < g.cells(); ++c) {
+    tbb::parallel_for(size_t(0), g.cells(), [&](size_t c) {
         const auto [i, j, k] = g.ijk(c);
-        const Vec3 centre = frame.centroid + frame.axes * (origin + h * Vec3(i + 0.5, j + 0.5, k + 0.5));
-        winding[c] = index.winding_number(centre);
+        winding[c] = index.winding_number(frame.centroid + frame.axes * (origin + h * Vec3(i + 0.5, j + 0.5, k + 0.5)));
         g.filled()[c] = winding[c] > 0.5 ? 1 : 0;
-        r.cells_inside += g.filled()[c];
-    }
+    });
+    r.cells_inside = static_cast<int>(std::count(g.filled().begin(), g.filled().end(), 1));
     if (r.cells_inside == 0)
         throw InvalidInput("voxel template: no cube of " + std::to_string(h) + " mm has its centre inside the surface; use a smaller block size");
     for (bool changed = true; changed;) {
