@@ -115,8 +115,7 @@ TEST(MeshingTest, SlowIaFemeshBlocksOnTheirOwnSurface)
     const QualitySummary q = summarize_quality(m.mesh);
     std::printf("IA-FEMesh blocks, own seeds: %zu elements, %zu with SJ <= 0 (%.2f%%), min SJ %.3f\n", q.elements,
                 q.sj_nonpositive.count, 100 * q.sj_nonpositive.fraction, q.min_scaled_jacobian);
-    // The goal is 1%; what meshing alone reaches today is below 2% (IA-FEMesh: 3.9%).
-    EXPECT_LE(q.sj_nonpositive.fraction, 0.02);
+    EXPECT_LE(q.sj_nonpositive.fraction, 0.01); // IA-FEMesh: 3.9%
     for (size_t i = 0; i < m.mesh.points.size(); ++i)
         if (m.surface_node[i]) {
             ASSERT_LT(idx.closest_point(m.mesh.points[i]).distance, 1e-9);

@@ -158,6 +158,45 @@ TEST(HarmonicTest, SpreadsLinearlyAlongAChain)
         EXPECT_NEAR((d[i] - Vec3(i, -0.5 * i, 0)).norm(), 0.0, 1e-4) << i;
 }
 
+// The finite-element Laplacian reproduces a linear field exactly on any grid of hexes, so
+// boundary values of an affine map give the affine map inside. Uniform weights over the graph
+// do not on a graded grid: the interior drifts towards the fine side.
+TEST(HarmonicTest, FiniteElementWeightsReproduceAnAffineFieldOnAGradedGrid)
+{
+    BlockStructure b = test::make_box_blocks(6, 6, 6, Vec3::Zero(), Vec3(1, 1, 1));
+    for (Vec3& p : b.points)
+        p = Vec3(p.x() * p.x() * 3, 0.2 * p.y() + 0.8 * p.y() * p.y() * p.y(), p.z() + 0.3 * p.x() * p.z());
+    const Mat3 a = (Mat3() << 0.1, -0.3, 0.2, 0.05, 0.2, -0.1, 0.3, 0.0, 0.15).finished();
+    const Vec3 shift(1, -2, 0.5);
+    const int n = static_cast<int>(b.points.size());
+    const auto topo = hex_topology(b.blocks, n);
+    std::vector<Vec3> exact(n), fe(n, Vec3::Zero()), uniform(n, Vec3::Zero());
+    std::vector<char> fixed(n, 0);
+    for (int i = 0; i < n; ++i) {
+        exact[i] = a * b.points[i] + shift;
+        fixed[i] = topo.is_exterior[i];
+        if (fixed[i])
+            fe[i] = uniform[i] = exact[i];
+    }
+    const WeightedNeighbours lap = hex_laplacian_neighbours(b.points, b.blocks);
+    for (int i = 0; i < n; ++i) {
+        double total = 0;
+        for (double w : lap.weights[i])
+            total += w;
+        EXPECT_GT(total, 0) << i;
+    }
+    spread_harmonically(fe, lap.neighbours, lap.weights, fixed, 4000);
+    spread_harmonically(uniform, hex_edge_neighbours(b.blocks, n), fixed, 4000);
+    double fe_error = 0, uniform_error = 0;
+    for (int i = 0; i < n; ++i) {
+        fe_error = std::max(fe_error, (fe[i] - exact[i]).norm());
+        uniform_error = std::max(uniform_error, (uniform[i] - exact[i]).norm());
+    }
+    // Both stop when a sweep changes nothing by more than 1e-6 of the largest value (about 2.5).
+    EXPECT_LT(fe_error, 1e-4);
+    EXPECT_GT(uniform_error, 100 * fe_error) << uniform_error;
+}
+
 TEST(HarmonicTest, EdgeNeighboursOfOneHex)
 {
     const BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3::Zero(), Vec3(1, 1, 1));

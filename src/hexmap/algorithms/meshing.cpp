@@ -347,6 +347,19 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
     }
     };
 
+    // 3. Elements (before the nodes are placed: the harmonic placement needs them): per block in k, j, i order.
+    for (int b = 0; b < nb; ++b) {
+        const Grid& g = grids[b];
+        for (int k = 0; k + 1 < g.n[2]; ++k)
+            for (int j = 0; j + 1 < g.n[1]; ++j)
+                for (int i = 0; i + 1 < g.n[0]; ++i) {
+                    res.mesh.elements.push_back({g.at(i, j, k), g.at(i + 1, j, k), g.at(i + 1, j + 1, k),
+                                                 g.at(i, j + 1, k), g.at(i, j, k + 1), g.at(i + 1, j, k + 1),
+                                                 g.at(i + 1, j + 1, k + 1), g.at(i, j + 1, k + 1)});
+                    res.mesh.block_of.push_back(b);
+                    res.element_position.push_back({i, j, k});
+                }
+    }
     if (options.interior == InteriorPlacement::transfinite || options.projection == Projection::none) {
         projecting = true;
         place(3);
@@ -362,50 +375,13 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
         for (int i = 0; i < nn; ++i)
             if (res.surface_node[i])
                 d[i] = x[i] - reference[i];
-        std::vector<std::vector<int>> nbr(nn);
-        for (int b = 0; b < nb; ++b) {
-            const Grid& g = grids[b];
-            for (int k = 0; k < g.n[2]; ++k)
-                for (int j = 0; j < g.n[1]; ++j)
-                    for (int i = 0; i < g.n[0]; ++i) {
-                        const int id = g.at(i, j, k);
-                        if (i + 1 < g.n[0]) {
-                            nbr[id].push_back(g.at(i + 1, j, k));
-                            nbr[g.at(i + 1, j, k)].push_back(id);
-                        }
-                        if (j + 1 < g.n[1]) {
-                            nbr[id].push_back(g.at(i, j + 1, k));
-                            nbr[g.at(i, j + 1, k)].push_back(id);
-                        }
-                        if (k + 1 < g.n[2]) {
-                            nbr[id].push_back(g.at(i, j, k + 1));
-                            nbr[g.at(i, j, k + 1)].push_back(id);
-                        }
-                    }
-        }
-        for (auto& v : nbr) {
-            std::sort(v.begin(), v.end());
-            v.erase(std::unique(v.begin(), v.end()), v.end());
-        }
-        spread_harmonically(d, nbr, res.surface_node, options.harmonic_sweeps);
+        const WeightedNeighbours lap = hex_laplacian_neighbours(reference, res.mesh.elements);
+        spread_harmonically(d, lap.neighbours, lap.weights, res.surface_node, options.harmonic_sweeps);
         for (int i = 0; i < nn; ++i)
             if (!res.surface_node[i])
                 x[i] = reference[i] + d[i];
     }
 
-    // 3. Elements: per block in k, j, i order.
-    for (int b = 0; b < nb; ++b) {
-        const Grid& g = grids[b];
-        for (int k = 0; k + 1 < g.n[2]; ++k)
-            for (int j = 0; j + 1 < g.n[1]; ++j)
-                for (int i = 0; i + 1 < g.n[0]; ++i) {
-                    res.mesh.elements.push_back({g.at(i, j, k), g.at(i + 1, j, k), g.at(i + 1, j + 1, k),
-                                                 g.at(i, j + 1, k), g.at(i, j, k + 1), g.at(i + 1, j, k + 1),
-                                                 g.at(i + 1, j + 1, k + 1), g.at(i, j + 1, k + 1)});
-                    res.mesh.block_of.push_back(b);
-                    res.element_position.push_back({i, j, k});
-                }
-    }
     report(progress, MessageKind::info, std::to_string(res.mesh.elements.size()) + " elements");
     return res;
 }

@@ -31,8 +31,12 @@ enum class InteriorPlacement {
     /// from their (straight) edges: IA-FEMesh's way. Concave bone regions fold thin outer layers.
     transfinite,
     /// The projection displacement of the boundary nodes spread through the whole mesh as a
-    /// discrete harmonic field (graph Laplacian, Gauss-Seidel), added to the transfinite
-    /// positions of the unprojected blocks: interior faces and edges bend with the surface.
+    /// discrete harmonic field, added to the transfinite positions of the unprojected blocks:
+    /// interior faces and edges bend with the surface. The Laplacian is the finite-element one
+    /// of the unprojected mesh (hex_laplacian_neighbours), so the field is harmonic in space:
+    /// across a thin outer layer the inner nodes follow the surface nodes next to them. (With
+    /// uniform weights over the graph, 1.8% of the IA-FEMesh phalanx's elements at its own
+    /// seeds fold instead of 0.3%.)
     harmonic,
 };
 
