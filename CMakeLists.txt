@@ -42,6 +42,10 @@ add_library(hexmap
   src/hexmap/io/febio.cpp
   src/hexmap/io/gmsh.cpp
   src/hexmap/io/mesh_io.cpp
+  src/hexmap/io/fe_import.cpp
+  src/hexmap/io/read_abaqus.cpp
+  src/hexmap/io/read_febio.cpp
+  src/hexmap/io/read_gmsh.cpp
   # algorithms: one per file
   src/hexmap/algorithms/spatial.cpp
   src/hexmap/algorithms/surface_check.cpp

@@ -17,7 +17,11 @@ add_library(hexmap_io_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/obj.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/ply.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/vtk_legacy.cpp
-  ${PROJECT_SOURCE_DIR}/src/hexmap/io/vtk_xml.cpp)
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/vtk_xml.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/fe_import.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_abaqus.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_febio.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_gmsh.cpp)
 target_compile_features(hexmap_io_fuzz PUBLIC cxx_std_20)
 target_include_directories(hexmap_io_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(hexmap_io_fuzz PUBLIC Eigen3::Eigen
@@ -25,7 +29,7 @@ target_link_libraries(hexmap_io_fuzz PUBLIC Eigen3::Eigen
 target_compile_options(hexmap_io_fuzz PRIVATE ${HEXMAP_FUZZ_COMPILE_FLAGS})
 hexmap_set_warnings(hexmap_io_fuzz)
 
-foreach(fuzzer fuzz_surface fuzz_hex_grid)
+foreach(fuzzer fuzz_surface fuzz_hex_grid fuzz_fe_mesh)
   add_executable(${fuzzer} ${fuzzer}.cpp)
   target_link_libraries(${fuzzer} PRIVATE hexmap_io_fuzz)
   target_compile_options(${fuzzer} PRIVATE ${HEXMAP_FUZZ_COMPILE_FLAGS})

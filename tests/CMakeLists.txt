@@ -13,6 +13,7 @@ add_executable(hexmap_tests
   quality_test.cpp
   improvement_test.cpp
   fe_export_test.cpp
+  fe_import_test.cpp
   calculix_test.cpp
   cli_test.cpp
   templates_test.cpp

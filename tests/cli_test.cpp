@@ -29,6 +29,7 @@ namespace fs = std::filesystem;
 struct Outcome {
     int code = -1;
     std::string err;
+    std::string out;
 };
 
 class CliTest : public ::testing::Test {
@@ -44,15 +45,19 @@ protected:
 
     Outcome hexmap(const std::string& args) const
     {
-        const fs::path err = dir_ / "stderr.txt";
-        const std::string cmd = std::string(HEXMAP_CLI) + " " + args + " >/dev/null 2>" + err.string();
+        const fs::path err = dir_ / "stderr.txt", out = dir_ / "stdout.txt";
+        const std::string cmd = std::string(HEXMAP_CLI) + " " + args + " >" + out.string() + " 2>" + err.string();
         const int status = std::system(cmd.c_str());
         Outcome r;
         r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-        std::ifstream in(err);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        r.err = ss.str();
+        auto slurp = [](const fs::path& p) {
+            std::ifstream in(p);
+            std::stringstream ss;
+            ss << in.rdbuf();
+            return ss.str();
+        };
+        r.err = slurp(err);
+        r.out = slurp(out);
         return r;
     }
 
@@ -99,6 +104,39 @@ TEST_F(CliTest, MapWritesBlocksWithTheirSeeds)
     std::string first;
     std::getline(in, first);
     EXPECT_EQ(first, "# vtk DataFile Version 4.2");
+}
+
+// `quality` reads every format `mesh` writes and reports the same figures for each.
+TEST_F(CliTest, QualityReadsEveryWrittenFormatAlike)
+{
+    std::string outputs;
+    for (const char* f : {"m.vtu", "m.vtk", "m.inp", "m.msh", "m.feb"})
+        outputs += " -o " + (dir_ / f).string();
+    Outcome r = hexmap("-q mesh --blocks " + ex("1P_4Box_Gaus05Hypercube.vtk") + " --surface " +
+                       ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") +
+                       " --element-size 2 --no-improve --allow-inverted" + outputs);
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::vector<nlohmann::json> reports;
+    for (const char* f : {"m.vtu", "m.vtk", "m.inp", "m.msh", "m.feb"}) {
+        r = hexmap("quality " + (dir_ / f).string() + " --json");
+        ASSERT_EQ(r.code, 0) << f << ": " << r.err;
+        reports.push_back(nlohmann::json::parse(r.out));
+    }
+    const nlohmann::json& first = reports.front();
+    EXPECT_GT(first["quality"]["elements"].get<int>(), 100);
+    for (std::size_t i = 1; i < reports.size(); ++i) {
+        EXPECT_EQ(reports[i]["nodes"], first["nodes"]) << i;
+        EXPECT_EQ(reports[i]["quality"]["elements"], first["quality"]["elements"]) << i;
+        EXPECT_EQ(reports[i]["quality"]["sj_le_0"]["count"], first["quality"]["sj_le_0"]["count"]) << i;
+        EXPECT_NEAR(reports[i]["quality"]["scaled_jacobian"]["min"].get<double>(),
+                    first["quality"]["scaled_jacobian"]["min"].get<double>(), 1e-9)
+            << i;
+    }
+    const fs::path bad = dir_ / "tet.inp";
+    std::ofstream(bad) << "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D4\n1, 1, 1, 1, 1\n";
+    r = hexmap("quality " + bad.string());
+    EXPECT_NE(r.code, 0);
+    EXPECT_NE(r.err.find("tet.inp: line 3: element type 'C3D4' is not an 8-node hexahedron"), std::string::npos) << r.err;
 }
 
 TEST_F(CliTest, RefusesToOverwriteWithoutForce)

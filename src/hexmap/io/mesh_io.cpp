@@ -6,6 +6,7 @@
 
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/core/errors.h"
+#include "hexmap/io/fe_import.h"
 
 namespace hexmap::io {
 
@@ -22,6 +23,9 @@ std::string lower_extension(const std::filesystem::path& p)
 
 HexMesh read_hex_mesh(const std::filesystem::path& path)
 {
+    const std::string e = lower_extension(path);
+    if (e == ".inp" || e == ".msh" || e == ".feb")
+        return read_fe_mesh(path);
     HexGrid g = read_hex_grid(path);
     HexMesh m;
     m.points = std::move(g.points);

@@ -11,9 +11,9 @@
 
 namespace hexmap::io {
 
-/// Reads a hex mesh from `.vtk` (legacy) or `.vtu`. `block_of` comes from a cell array named
-/// `block_id` (hexmap's) when the file has one.
-/// \throw IoError as read_hex_grid.
+/// Reads a hex mesh by extension: `.vtk` (legacy) or `.vtu`, with `block_of` from a cell array
+/// named `block_id` (hexmap's) when the file has one; `.inp`, `.msh` or `.feb` (fe_import.h).
+/// \throw IoError as read_hex_grid or read_fe_mesh.
 HexMesh read_hex_mesh(const std::filesystem::path& path);
 
 /// Options of write_hex_mesh.

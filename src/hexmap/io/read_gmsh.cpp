@@ -1,0 +1,132 @@
+// Reader of Gmsh 2.x ASCII meshes (hexahedra only).
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <string>
+#include <string_view>
+
+#include "hexmap/io/fe_import.h"
+#include "hexmap/io/fe_import_detail.h"
+#include "hexmap/io/io_detail.h"
+
+namespace hexmap::io {
+
+namespace {
+
+/// Gmsh element types of dimension 0 to 2 (points, lines, triangles, quadrangles of every
+/// order): the boundary entities a volume mesh file often carries, skipped.
+bool is_lower_dimensional(std::int64_t type)
+{
+    switch (type) {
+    case 1: case 2: case 3: case 8: case 9: case 10: case 15: case 16: case 20: case 21: case 22: case 23:
+    case 24: case 25: case 26: case 27: case 28: case 36: case 37: case 38: case 39: case 40: case 41:
+    case 42: case 43: case 44: case 45: case 46: case 47: case 48: case 49: case 50: case 51: case 52:
+    case 53: case 54: case 55: case 56: case 57: case 58: case 59: case 60: case 61: case 62: case 63:
+    case 64: case 65: case 66: case 67: case 68: case 69: case 70: case 71: case 72: case 73: case 74:
+    case 75: case 76: case 77: case 78: case 79:
+        return true;
+    default:
+        return false;
+    }
+}
+
+constexpr std::int64_t gmsh_hexahedron = 5;
+
+} // namespace
+
+HexMesh parse_gmsh(std::string_view text, const std::string& name)
+{
+    detail::Cursor c(text, name);
+    fe_detail::IdMesh m;
+    bool format_seen = false, nodes_seen = false;
+    while (true) {
+        const std::string_view section = c.token();
+        if (section.empty())
+            break;
+        if (section == "$MeshFormat") {
+            const double version = c.number("format version");
+            const std::int64_t file_type = c.integer("file type");
+            c.integer("data size");
+            if (version >= 3 || version < 2)
+                c.fail("Gmsh format " + detail::number_text(version) + " is not supported: save the mesh as version 2.2");
+            if (file_type != 0)
+                c.fail("binary Gmsh files are not supported: save the mesh as ASCII (version 2.2)");
+            if (c.expect_token("$EndMeshFormat") != "$EndMeshFormat")
+                c.fail("$EndMeshFormat expected");
+            format_seen = true;
+        } else if (section == "$Nodes") {
+            if (!format_seen)
+                c.fail("$Nodes before $MeshFormat");
+            const std::int64_t n = c.count("node count");
+            for (std::int64_t i = 0; i < n; ++i) {
+                c.skip_ws();
+                m.node_at.push_back(c.pos());
+                const std::int64_t id = c.integer("node id");
+                Vec3 p;
+                for (int k = 0; k < 3; ++k)
+                    p[k] = c.number("coordinate");
+                m.node_id.push_back(id);
+                m.points.push_back(p);
+            }
+            if (c.expect_token("$EndNodes") != "$EndNodes")
+                c.fail("$EndNodes expected after " + std::to_string(n) + " nodes");
+            nodes_seen = true;
+        } else if (section == "$Elements") {
+            if (!nodes_seen)
+                c.fail("$Elements before $Nodes");
+            const std::int64_t n = c.count("element count");
+            bool every_tagged = true;
+            for (std::int64_t i = 0; i < n; ++i) {
+                c.skip_ws();
+                const std::size_t at = c.pos();
+                const std::int64_t id = c.integer("element id");
+                const std::int64_t type = c.integer("element type");
+                const std::int64_t tags = c.count("tag count");
+                std::int64_t physical = 0;
+                for (std::int64_t t = 0; t < tags; ++t) {
+                    const std::int64_t v = c.integer("tag");
+                    if (t == 0)
+                        physical = v;
+                }
+                if (type == gmsh_hexahedron) {
+                    std::array<std::int64_t, 8> nodes{};
+                    for (auto& v : nodes)
+                        v = c.integer("node id");
+                    m.element_id.push_back(id);
+                    m.elements.push_back(nodes);
+                    m.element_at.push_back(at);
+                    if (tags > 0 && physical >= 1 && physical <= std::numeric_limits<int>::max())
+                        m.block_of_id[id] = static_cast<int>(physical - 1);
+                    else
+                        every_tagged = false;
+                } else if (is_lower_dimensional(type)) {
+                    c.skip_line();
+                } else {
+                    c.fail("element " + std::to_string(id) + " has Gmsh type " + std::to_string(type) +
+                           ", not an 8-node hexahedron (type 5)");
+                }
+            }
+            if (!every_tagged)
+                m.block_of_id.clear();
+            if (c.expect_token("$EndElements") != "$EndElements")
+                c.fail("$EndElements expected after " + std::to_string(n) + " elements");
+        } else if (section.size() > 1 && section.front() == '$') {
+            // Another section ($PhysicalNames, $NodeData, ...): skipped to its end.
+            const std::string end = "$End" + std::string(section.substr(1));
+            while (true) {
+                const std::string_view t = c.token();
+                if (t.empty())
+                    c.fail(end + " expected before the end of the file");
+                if (t == end)
+                    break;
+            }
+        } else {
+            c.fail("a section ($MeshFormat, $Nodes, $Elements, ...) expected, found " + detail::shown(section));
+        }
+    }
+    if (!format_seen)
+        c.fail_plain("no $MeshFormat: not a Gmsh mesh");
+    return fe_detail::resolve(m, text, name);
+}
+
+} // namespace hexmap::io
