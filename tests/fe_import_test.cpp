@@ -71,6 +71,19 @@ TEST_F(FeImport, EveryWrittenFormatReadsBackAsWritten)
     }
 }
 
+TEST_F(FeImport, AMeshWithoutBlocksReadsBackWithoutBlocks)
+{
+    HexMesh m = grid();
+    m.block_of.clear();
+    for (const char* name : {"m.inp", "m.msh", "m.feb"}) {
+        const fs::path p = dir_ / name;
+        hexmap::io::write_hex_mesh(p, m);
+        const HexMesh r = hexmap::io::read_hex_mesh(p);
+        EXPECT_EQ(r.elements, m.elements) << name;
+        EXPECT_TRUE(r.block_of.empty()) << name;
+    }
+}
+
 TEST_F(FeImport, AbaqusDeckInAnotherWritersStyle)
 {
     // Lower-case keywords, sparse ids, a continuation line, extra keywords with data, sets by
@@ -94,11 +107,15 @@ two hexes
 *Element, type=c3d8r, elset=bone
  7, 101, 102, 103, 104,
     105, 106, 107, 108
+*Element, type=S4R, elset=skin
+ 20, 101, 102, 103, 104
+*Element,
+  type="C3D8I", elset="BLOCK_4"
  9, 105, 106, 107, 108, 109, 110, 111, 112
 *Elset, elset=Block_2, generate
  7, 7, 1
-*ELSET, ELSET=BLOCK_5
- 9
+*Elset, elset=Block_8, generate
+ -9223372036854775807, 9223372036854775806, 9223372036854775806
 *Elset, elset=cortex
  7, 9
 *Material, name=bone
@@ -110,7 +127,10 @@ two hexes
     ASSERT_EQ(r.elements.size(), 2u);
     EXPECT_EQ(r.elements[0], (hexmap::Hex{0, 1, 2, 3, 4, 5, 6, 7}));
     EXPECT_EQ(r.elements[1], (hexmap::Hex{4, 5, 6, 7, 8, 9, 10, 11}));
-    EXPECT_EQ(r.block_of, (std::vector<int>{2, 5}));
+    // Block 2 by GENERATE; block 4 from the ELSET of its *ELEMENT line (a keyword line going on
+    // on the next, with quoted values); the huge range of BLOCK_8 holds neither id; the S4R
+    // shell element is skipped.
+    EXPECT_EQ(r.block_of, (std::vector<int>{2, 4}));
     EXPECT_EQ(r.points[10], Vec3(1, 1, 2));
     for (const hexmap::Hex& h : r.elements)
         EXPECT_NEAR(hexmap::hex_scaled_jacobian(hexmap::hex::corners_of(r.points, h)), 1.0, 1e-12);
@@ -118,14 +138,16 @@ two hexes
 
 TEST_F(FeImport, GmshFileWithBoundaryEntitiesAndFewerTags)
 {
-    // Points, lines and quadrangles of the boundary are skipped; physical tags 4 and 1 give
-    // blocks 3 and 0.
+    // Points, lines and quadrangles of the boundary are skipped; physical tags 4 and 1 are named
+    // BLOCK_3 and BLOCK_0.
     const fs::path p = write("other.msh", R"($MeshFormat
 2.2 0 8
 $EndMeshFormat
 $PhysicalNames
-1
-3 4 "bone"
+3
+2 7 "skin"
+3 4 "BLOCK_3"
+3 1 "BLOCK_0"
 $EndPhysicalNames
 $Nodes
 12
@@ -189,7 +211,7 @@ TEST_F(FeImport, FebioFileInTheOlderGeometryStyle)
       <elem id="4">1,2,3,4,5,6,7,8</elem>
     </Elements>
     <ElementSet name="Block_6">
-      <e id="4"/>
+      <elem id="4"/>
     </ElementSet>
   </Geometry>
 </febio_spec>
@@ -199,6 +221,28 @@ TEST_F(FeImport, FebioFileInTheOlderGeometryStyle)
     ASSERT_EQ(r.elements.size(), 1u);
     EXPECT_EQ(r.elements[0], (hexmap::Hex{0, 1, 2, 3, 4, 5, 6, 7}));
     EXPECT_EQ(r.block_of, (std::vector<int>{6}));
+}
+
+TEST_F(FeImport, FebioFilesOfVersions3And1)
+{
+    const std::string nodes = R"(<Nodes><node id="1">0,0,0</node><node id="2">1,0,0</node><node id="3">1,1,0</node>
+<node id="4">0,1,0</node><node id="5">0,0,1</node><node id="6">1,0,1</node><node id="7">1,1,1</node>
+<node id="8">0,1,1</node></Nodes>)";
+    const HexMesh v3 = hexmap::io::read_hex_mesh(write(
+        "v3.feb", "<febio_spec version=\"3.0\"><Mesh>" + nodes +
+                      R"(<Elements type="hex8" name="p"><elem id="1">1,2,3,4,5,6,7,8</elem></Elements>
+<ElementSet name="BLOCK_2"><e id="1"/></ElementSet></Mesh></febio_spec>)"));
+    EXPECT_EQ(v3.block_of, (std::vector<int>{2}));
+    // Version 1: no type on <Elements>, each element named by its type.
+    const HexMesh v1 = hexmap::io::read_hex_mesh(write(
+        "v1.feb", "<febio_spec version=\"1.2\"><Geometry>" + nodes +
+                      R"(<Elements><hex8 id="1" mat="1">1,2,3,4,5,6,7,8</hex8></Elements></Geometry></febio_spec>)"));
+    ASSERT_EQ(v1.elements.size(), 1u);
+    EXPECT_EQ(v1.elements[0], (hexmap::Hex{0, 1, 2, 3, 4, 5, 6, 7}));
+    EXPECT_THROW((void)hexmap::io::read_hex_mesh(write(
+                     "v1tet.feb", "<febio_spec version=\"1.2\"><Geometry>" + nodes +
+                                      R"(<Elements><tet4 id="1">1,2,3,4</tet4></Elements></Geometry></febio_spec>)")),
+                 IoError);
 }
 
 TEST_F(FeImport, BadFilesNameTheFileTheLineAndTheProblem)
@@ -235,7 +279,13 @@ TEST_F(FeImport, BadFilesNameTheFileTheLineAndTheProblem)
          {"tet.feb", "line 1", "tet4", "hex8"}},
         {"febio_short_element", "short.feb",
          "<febio_spec>\n<Nodes><node id=\"1\">0,0,0</node></Nodes>\n<Elements type=\"hex8\">\n<elem id=\"3\">1,1,1</elem>\n</Elements></febio_spec>",
-         {"short.feb", "line 4", "element 3 has 3 nodes, 8 expected"}},
+         {"short.feb", "line 4", "element '3' has 3 nodes, 8 expected"}},
+        {"abaqus_generated_nodes", "ngen.inp", "*NODE\n1, 0, 0, 0\n2, 4, 0, 0\n*NGEN\n1, 2, 1\n",
+         {"ngen.inp", "line 4", "*NGEN", "not supported"}},
+        {"abaqus_generate_backwards", "gen.inp", "*ELSET, ELSET=BLOCK_1, GENERATE\n9, 1, 1\n",
+         {"gen.inp", "line 2", "GENERATE range 9, 1, 1 is not usable"}},
+        {"gmsh_high_order_tetrahedron", "tet2.msh", gnodes + "$Elements\n1\n1 71 2 1 1 1 2 3 5\n$EndElements\n",
+         {"tet2.msh", "Gmsh type 71"}},
         {"febio_not_febio", "x.feb", "<html></html>", {"x.feb", "not an FEBio file"}},
         {"unknown_extension", "m.dat", "", {"m.dat", ".dat"}},
     };

@@ -281,7 +281,7 @@ void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>
 {
     auto a = std::make_shared<QualityArgs>();
     CLI::App* c = app.add_subcommand("quality", "quality of hex meshes (Verdict's definitions), side by side");
-    c->add_option("mesh", a->meshes, "hex mesh file(s) (.vtk legacy or .vtu)")->required();
+    c->add_option("mesh", a->meshes, "hex mesh file(s): .vtk (legacy), .vtu, .inp (Abaqus), .msh (Gmsh 2), .feb (FEBio)")->required();
     c->add_option("--surface", a->surface, "bone surface for fidelity figures, mm");
     c->add_flag("--json", a->json_out, "print JSON instead of a table");
     out.push_back({c, [a, &con] { return run_quality(*a, con); }});
@@ -291,7 +291,7 @@ void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>
 {
     auto a = std::make_shared<ImproveArgs>();
     CLI::App* c = app.add_subcommand("improve", "untangle and optimise a hex mesh, boundary nodes kept on the surface");
-    c->add_option("mesh", a->mesh, "hex mesh (.vtk legacy or .vtu)")->required();
+    c->add_option("mesh", a->mesh, "hex mesh: .vtk (legacy), .vtu, .inp (Abaqus), .msh (Gmsh 2), .feb (FEBio)")->required();
     c->add_option("--surface", a->surface, "bone surface, mm")->required();
     c->add_option("--target-min-sj", a->target_min_sj, "goal for the minimum scaled Jacobian")
         ->check(CLI::Range(0.0, 0.99))

@@ -61,8 +61,18 @@ HexMesh resolve(const IdMesh& m, std::string_view text, const std::string& name)
             out.elements[e][k] = it->second;
         }
     }
-    if (!m.block_of_id.empty()) {
+    if (!m.block_of_id.empty() || !m.block_ranges.empty()) {
         std::vector<int> block(m.elements.size(), -1);
+        for (const IdMesh::IdRange& r : m.block_ranges)
+            for (std::size_t e = 0; e < m.elements.size(); ++e) {
+                const std::int64_t id = m.element_id[e];
+                // id - first in unsigned arithmetic: it fits whenever id >= first.
+                if (id >= r.first && id <= r.last &&
+                    (static_cast<std::uint64_t>(id) - static_cast<std::uint64_t>(r.first)) %
+                            static_cast<std::uint64_t>(r.step) ==
+                        0)
+                    block[e] = r.block;
+            }
         for (const auto& [id, b] : m.block_of_id)
             if (const auto it = element_index.find(id); it != element_index.end())
                 block[static_cast<std::size_t>(it->second)] = b;

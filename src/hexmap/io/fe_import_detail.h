@@ -23,8 +23,15 @@ struct IdMesh {
     std::vector<std::int64_t> element_id;
     std::vector<std::array<std::int64_t, 8>> elements;
     std::vector<std::size_t> element_at;
-    /// Element id -> block id, from sets named BLOCK_<id> (or Gmsh's physical tags).
+    /// Element id -> block id, from sets named BLOCK_<id> (or Gmsh's physical names).
     std::unordered_map<std::int64_t, int> block_of_id;
+    /// Ranges of element ids (first, last, step > 0) in a block, as Abaqus *ELSET, GENERATE
+    /// gives them; resolved against the elements, so a huge range costs nothing.
+    struct IdRange {
+        std::int64_t first, last, step;
+        int block;
+    };
+    std::vector<IdRange> block_ranges;
 };
 
 /// Block id of a set named `BLOCK_<id>` (any case), or -1.

@@ -75,9 +75,24 @@ Keyword keyword_of(std::string_view line)
         if (eq == std::string_view::npos)
             k.params.emplace_back(upper_without_spaces(f[i]), std::string());
         else
-            k.params.emplace_back(upper_without_spaces(f[i].substr(0, eq)), std::string(trim(f[i].substr(eq + 1))));
+        {
+            std::string_view v = trim(f[i].substr(eq + 1));
+            if (v.size() >= 2 && v.front() == '"' && v.back() == '"')
+                v = v.substr(1, v.size() - 2);
+            k.params.emplace_back(upper_without_spaces(f[i].substr(0, eq)), std::string(v));
+        }
     }
     return k;
+}
+
+/// Keywords that generate, copy or move nodes or elements: a reader that skipped them would
+/// give a wrong mesh.
+bool generates_geometry(const std::string& k)
+{
+    for (const char* g : {"NGEN", "NFILL", "NCOPY", "NMAP", "ELGEN", "ELCOPY", "SYSTEM"})
+        if (k == g)
+            return true;
+    return false;
 }
 
 /// True for the 8-node hexahedra of Abaqus: C3D8 followed by letters only (R, I, H, HS, ...).
@@ -93,6 +108,9 @@ bool is_hex8_type(const std::string& type)
 
 enum class Section { none, node, element, elset, skip };
 
+/// Whether a keyword line goes on on the next line (it ends with a comma).
+bool keyword_continues(std::string_view line) { return !line.empty() && line.back() == ','; }
+
 } // namespace
 
 HexMesh parse_abaqus(std::string_view text, const std::string& name)
@@ -100,6 +118,7 @@ HexMesh parse_abaqus(std::string_view text, const std::string& name)
     fe_detail::IdMesh m;
     Section section = Section::none;
     int set_block = -1;        // block id of the current *ELSET, or -1
+    int element_block = -1;    // block id of the current *ELEMENT's ELSET, or -1
     bool generate = false;     // the current *ELSET lists start, end, step
     std::vector<std::int64_t> pending; // an element's id and nodes, over continuation lines
     std::size_t pending_at = 0;
@@ -126,6 +145,8 @@ HexMesh parse_abaqus(std::string_view text, const std::string& name)
             nodes[k] = pending[k + 1];
         m.elements.push_back(nodes);
         m.element_at.push_back(pending_at);
+        if (element_block >= 0)
+            m.block_of_id[pending[0]] = element_block;
         pending.clear();
     };
 
@@ -141,20 +162,34 @@ HexMesh parse_abaqus(std::string_view text, const std::string& name)
         if (line.front() == '*') {
             if (section == Section::element && !pending.empty())
                 finish_element();
-            const Keyword k = keyword_of(line);
+            std::string keyword_line(line);
+            while (keyword_continues(keyword_line) && pos < text.size()) { // a keyword line ending in a comma goes on
+                const std::size_t e2 = std::min(text.find('\n', pos), text.size());
+                keyword_line += trim(text.substr(pos, e2 - pos));
+                pos = e2 + 1;
+                ++line_no;
+            }
+            const Keyword k = keyword_of(keyword_line);
             section = Section::skip;
             if (k.name == "PART" || k.name == "INSTANCE" || k.name == "ASSEMBLY")
                 fail_at(line_no, "*" + k.name + " is not supported: export a flat input file (no parts or assembly)");
             if (k.name == "INCLUDE")
                 fail_at(line_no, "*INCLUDE is not supported: the mesh must be in one file");
+            if (generates_geometry(k.name))
+                fail_at(line_no, "*" + k.name +
+                                     " (nodes or elements generated, copied or mapped) is not supported: export the "
+                                     "mesh with every node and element listed");
             if (k.name == "NODE") {
                 section = Section::node;
             } else if (k.name == "ELEMENT") {
                 const std::string type = upper_without_spaces(k.param("TYPE"));
-                if (!is_hex8_type(type))
+                if (is_hex8_type(type)) {
+                    section = Section::element;
+                    element_block = fe_detail::block_of_set_name(k.param("ELSET"));
+                } else if (type.compare(0, 3, "C3D") == 0 || type.empty()) {
                     fail_at(line_no, "element type " + detail::shown(type.empty() ? "(none)" : type) +
                                          " is not an 8-node hexahedron (C3D8, C3D8R, C3D8I, C3D8H)");
-                section = Section::element;
+                } // other (shell, membrane, beam, surface) elements are skipped
             } else if (k.name == "ELSET") {
                 section = Section::elset;
                 set_block = fe_detail::block_of_set_name(k.param("ELSET"));
@@ -205,11 +240,10 @@ HexMesh parse_abaqus(std::string_view text, const std::string& name)
                     fail_at(line_no, "*ELSET, GENERATE needs start, end[, step]");
                 const std::int64_t a = integer(f[0], "first element"), b = integer(f[1], "last element");
                 const std::int64_t step = f.size() > 2 ? integer(f[2], "step") : 1;
-                if (step <= 0 || b < a || (b - a) / step > static_cast<std::int64_t>(text.size()))
+                if (step <= 0 || b < a)
                     fail_at(line_no, "*ELSET, GENERATE range " + std::to_string(a) + ", " + std::to_string(b) + ", " +
                                          std::to_string(step) + " is not usable");
-                for (std::int64_t e = a; e <= b; e += step)
-                    m.block_of_id[e] = set_block;
+                m.block_ranges.push_back({a, b, step, set_block});
             } else {
                 for (std::string_view x : f) {
                     std::int64_t v = 0;

@@ -184,16 +184,19 @@ HexMesh parse_febio(std::string_view text, const std::string& name)
             if (tag.name == "nodes") {
                 in = In::nodes;
             } else if (tag.name == "elements") {
+                // FEBio 2.0 and older give no type here and name each element by its type.
                 const std::string type = detail::lower(tag.attribute("type"));
-                if (type != "hex8")
+                if (!type.empty() && type != "hex8")
                     sc.fail("<Elements type=" + detail::shown(type) + "> is not of 8-node hexahedra (hex8)");
                 in = In::elements;
             } else if (tag.name == "elementset") {
                 in = In::element_set;
                 set_block = fe_detail::block_of_set_name(tag.attribute("name"));
-            } else if (in == In::element_set && tag.name == "e" && set_block >= 0) {
-                m.block_of_id[id_of(tag, sc)] = set_block; // FEBio 3: <e id="..."/>
-            } else if ((in == In::nodes && tag.name == "node") || (in == In::elements && (tag.name == "elem" || tag.name == "hex8"))) {
+            } else if (in == In::element_set && (tag.name == "e" || tag.name == "elem")) {
+                if (set_block >= 0) // FEBio 3: <e id="..."/>, FEBio 2.5: <elem id="..."/>
+                    m.block_of_id[id_of(tag, sc)] = set_block;
+            } else if ((in == In::nodes && tag.name == "node") ||
+                       (in == In::elements && (tag.name == "elem" || tag.name == "hex8"))) {
                 open = tag;
                 open_at = sc.at();
             } else if (in == In::elements) {
@@ -206,7 +209,7 @@ HexMesh parse_febio(std::string_view text, const std::string& name)
             const auto v = list_of<double>(content, sc, "coordinate",
                                            [](std::string_view t, double& x) { return detail::parse_double(t, x); });
             if (v.size() != 3)
-                sc.fail("node " + open.attribute("id") + " has " + std::to_string(v.size()) + " coordinates, 3 expected");
+                sc.fail("node " + detail::shown(open.attribute("id")) + " has " + std::to_string(v.size()) + " coordinates, 3 expected");
             m.node_id.push_back(id_of(open, sc));
             m.points.emplace_back(v[0], v[1], v[2]);
             m.node_at.push_back(open_at);
@@ -214,7 +217,7 @@ HexMesh parse_febio(std::string_view text, const std::string& name)
         } else if ((tag.name == "elem" || tag.name == "hex8") && in == In::elements && open.name == tag.name) {
             const auto v = integers(content, sc, "node id");
             if (v.size() != 8)
-                sc.fail("element " + open.attribute("id") + " has " + std::to_string(v.size()) + " nodes, 8 expected");
+                sc.fail("element " + detail::shown(open.attribute("id")) + " has " + std::to_string(v.size()) + " nodes, 8 expected");
             m.element_id.push_back(id_of(open, sc));
             std::array<std::int64_t, 8> nodes{};
             std::copy(v.begin(), v.end(), nodes.begin());

@@ -3,6 +3,7 @@
 #include <array>
 #include <limits>
 #include <string>
+#include <unordered_map>
 #include <string_view>
 
 #include "hexmap/io/fe_import.h"
@@ -13,17 +14,15 @@ namespace hexmap::io {
 
 namespace {
 
-/// Gmsh element types of dimension 0 to 2 (points, lines, triangles, quadrangles of every
-/// order): the boundary entities a volume mesh file often carries, skipped.
+/// Gmsh element types of dimension 0 to 2 up to type 28 (points, lines, triangles and
+/// quadrangles up to the orders those numbers cover): the boundary entities a volume mesh file
+/// often carries, skipped. Any other type other than the hexahedron is refused, since it may be
+/// a volume element.
 bool is_lower_dimensional(std::int64_t type)
 {
     switch (type) {
     case 1: case 2: case 3: case 8: case 9: case 10: case 15: case 16: case 20: case 21: case 22: case 23:
-    case 24: case 25: case 26: case 27: case 28: case 36: case 37: case 38: case 39: case 40: case 41:
-    case 42: case 43: case 44: case 45: case 46: case 47: case 48: case 49: case 50: case 51: case 52:
-    case 53: case 54: case 55: case 56: case 57: case 58: case 59: case 60: case 61: case 62: case 63:
-    case 64: case 65: case 66: case 67: case 68: case 69: case 70: case 71: case 72: case 73: case 74:
-    case 75: case 76: case 77: case 78: case 79:
+    case 24: case 25: case 26: case 27: case 28:
         return true;
     default:
         return false;
@@ -39,6 +38,8 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
     detail::Cursor c(text, name);
     fe_detail::IdMesh m;
     bool format_seen = false, nodes_seen = false;
+    std::unordered_map<std::int64_t, int> block_of_physical; // from $PhysicalNames BLOCK_<id>
+    std::unordered_map<std::int64_t, std::int64_t> physical_of; // element id -> physical tag
     while (true) {
         const std::string_view section = c.token();
         if (section.empty())
@@ -47,7 +48,7 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
             const double version = c.number("format version");
             const std::int64_t file_type = c.integer("file type");
             c.integer("data size");
-            if (version >= 3 || version < 2)
+            if (!(version >= 2 && version < 3))
                 c.fail("Gmsh format " + detail::number_text(version) + " is not supported: save the mesh as version 2.2");
             if (file_type != 0)
                 c.fail("binary Gmsh files are not supported: save the mesh as ASCII (version 2.2)");
@@ -75,7 +76,6 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
             if (!nodes_seen)
                 c.fail("$Elements before $Nodes");
             const std::int64_t n = c.count("element count");
-            bool every_tagged = true;
             for (std::int64_t i = 0; i < n; ++i) {
                 c.skip_ws();
                 const std::size_t at = c.pos();
@@ -95,10 +95,8 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
                     m.element_id.push_back(id);
                     m.elements.push_back(nodes);
                     m.element_at.push_back(at);
-                    if (tags > 0 && physical >= 1 && physical <= std::numeric_limits<int>::max())
-                        m.block_of_id[id] = static_cast<int>(physical - 1);
-                    else
-                        every_tagged = false;
+                    if (tags > 0)
+                        physical_of[id] = physical;
                 } else if (is_lower_dimensional(type)) {
                     c.skip_line();
                 } else {
@@ -106,10 +104,25 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
                            ", not an 8-node hexahedron (type 5)");
                 }
             }
-            if (!every_tagged)
-                m.block_of_id.clear();
             if (c.expect_token("$EndElements") != "$EndElements")
                 c.fail("$EndElements expected after " + std::to_string(n) + " elements");
+        } else if (section == "$PhysicalNames") {
+            const std::int64_t n = c.count("physical name count");
+            for (std::int64_t i = 0; i < n; ++i) {
+                c.integer("dimension");
+                const std::int64_t tag = c.integer("physical tag");
+                std::string_view rest = c.line();
+                while (!rest.empty() && (rest.front() == ' ' || rest.front() == '\t'))
+                    rest.remove_prefix(1);
+                while (!rest.empty() && (rest.back() == ' ' || rest.back() == '\t'))
+                    rest.remove_suffix(1);
+                if (rest.size() >= 2 && rest.front() == '"' && rest.back() == '"')
+                    rest = rest.substr(1, rest.size() - 2);
+                if (const int b = fe_detail::block_of_set_name(std::string(rest)); b >= 0)
+                    block_of_physical[tag] = b;
+            }
+            if (c.expect_token("$EndPhysicalNames") != "$EndPhysicalNames")
+                c.fail("$EndPhysicalNames expected after " + std::to_string(n) + " names");
         } else if (section.size() > 1 && section.front() == '$') {
             // Another section ($PhysicalNames, $NodeData, ...): skipped to its end.
             const std::string end = "$End" + std::string(section.substr(1));
@@ -126,6 +139,9 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
     }
     if (!format_seen)
         c.fail_plain("no $MeshFormat: not a Gmsh mesh");
+    for (const auto& [id, tag] : physical_of)
+        if (const auto it = block_of_physical.find(tag); it != block_of_physical.end())
+            m.block_of_id[id] = it->second;
     return fe_detail::resolve(m, text, name);
 }
 
