@@ -127,6 +127,21 @@ public:
         return m;
     }
 
+    /// Length scale of the moves of v: its shortest edge, unless that edge is collapsed (under
+    /// a fifth of the mean edge at v, as where projection bunched nodes together); then half
+    /// the mean edge, so that the vertex can take steps long enough to leave.
+    [[nodiscard]] double move_scale(int v, double min_edge) const
+    {
+        double sum = 0;
+        int n = 0;
+        for (int u : edge_neighbours_[v]) {
+            sum += (pts_[u] - pts_[v]).norm();
+            ++n;
+        }
+        const double mean = n > 0 ? sum / n : 0.0;
+        return min_edge < 0.2 * mean ? 0.5 * mean : min_edge;
+    }
+
     [[nodiscard]] VertexRole role(int v) const { return roles_.empty() ? VertexRole::free : roles_[v]; }
 
     // Puts v at x (a surface vertex back onto the surface) and measures the hexes around it;
@@ -180,7 +195,7 @@ public:
         if (!(gn > 0))
             return false;
         const Vec3 dir = -g / gn;
-        double step = opt_.initial_step * min_edge;
+        double step = opt_.initial_step * move_scale(v, min_edge);
         for (int tries = 0; tries < 8; ++tries, step *= 0.5) {
             double e1 = 0, w1 = 0;
             // Also refuse moves that collapse an edge at the vertex.
@@ -211,7 +226,7 @@ public:
 
     // Direct search on the worst scaled Jacobian around v (compass directions, for a surface
     // vertex in its tangent plane and put back on the surface, steps from a quarter of the
-    // shortest edge down to 1/128 of it); true if the worst rose.
+    // move scale down to 1/128 of it); true if the worst rose.
     bool polish(int v)
     {
         if (role(v) == VertexRole::fixed || incident_[v].empty())
@@ -223,6 +238,7 @@ public:
         const double min_edge = min_incident_edge(v);
         if (!(min_edge > 0) || !std::isfinite(min_edge))
             return false;
+        const double scale = move_scale(v, min_edge);
         const Vec3 x0 = pts_[v];
         std::vector<Vec3> dirs;
         if (role(v) == VertexRole::on_surface) {
@@ -238,7 +254,7 @@ public:
                     dirs.push_back(d);
                 }
         }
-        for (double step = 0.25 * min_edge; step > min_edge / 128.0; step *= 0.5) {
+        for (double step = 0.25 * scale; step > scale / 128.0; step *= 0.5) {
             double best = w0;
             Vec3 best_x = x0;
             for (const Vec3& d : dirs) {
