@@ -321,6 +321,42 @@ TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
     EXPECT_FALSE(fs::exists(out));
 }
 
+// A run whose mesh keeps inverted elements (a C5 vertebra template onto a C4: thin rims, see
+// the README's limits) exits 6 and leaves no result; run-failed.json says where the worst
+// elements are, and --keep-failed adds the mesh under a name that is not a result. (Should this
+// case ever pass, the test needs another failing one.)
+TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
+{
+    HEXMAP_REQUIRE_SHARED(own, "vertebra/spinetoolkit_verse581_C5.stl");
+    HEXMAP_REQUIRE_SHARED(target, "vertebra/spinetoolkit_verse581_C4.stl");
+    const fs::path templ = dir_ / "c5.vtk", out = dir_ / "run";
+    Outcome r = hexmap("blocks " + own.string() + " --kind voxel --block-size 3 -o " + templ.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string run = "run --template " + templ.string() + " --template-surface " + own.string() +
+                            " --target " + target.string() + " -o " + out.string() + " --no-figures";
+    r = hexmap(run);
+    ASSERT_EQ(r.code, 6) << r.err;
+    EXPECT_NE(r.err.find("still inverted after improvement"), std::string::npos) << r.err;
+    for (const char* f : {"mesh.vtu", "mesh.inp", "report.json", "report.md", "blocks.vtk", "failed-mesh.vtu"})
+        EXPECT_FALSE(fs::exists(out / f)) << f;
+    nlohmann::json failed;
+    std::ifstream(out / "run-failed.json") >> failed;
+    EXPECT_EQ(failed["failed_stage"], "improvement");
+    const auto& worst = failed["quality_improved"]["worst"];
+    ASSERT_FALSE(worst.empty());
+    EXPECT_LE(worst[0]["scaled_jacobian"].get<double>(), 0.0);
+    EXPECT_EQ(worst[0]["centroid_mm"].size(), 3u);
+    const auto inverted = failed["quality_improved"]["sj_le_0"]["count"].get<std::size_t>();
+    EXPECT_GT(inverted, 0u);
+
+    r = hexmap(run + " --force --keep-failed");
+    ASSERT_EQ(r.code, 6) << r.err;
+    EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
+    EXPECT_TRUE(fs::exists(out / "failed-blocks.vtk"));
+    const HexMesh kept = io::read_hex_mesh(out / "failed-mesh.vtu");
+    EXPECT_EQ(summarize_quality(kept).sj_nonpositive.count, inverted);
+}
+
 // A voxel template made on one phalanx, run onto another person's phalanx.
 TEST_F(CliTest, SlowVoxelTemplateOfOnePhalanxOntoAnother)
 {

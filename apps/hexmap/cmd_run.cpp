@@ -22,7 +22,8 @@ namespace hexmap::cli {
 
 namespace {
 
-const char* const result_files[] = {"blocks.vtk", "mesh.vtu", "mesh.inp", "report.json", "report.md", "run-failed.json"};
+const char* const result_files[] = {"blocks.vtk",  "mesh.vtu",        "mesh.inp",         "report.json",
+                                    "report.md",   "run-failed.json", "failed-mesh.vtu", "failed-blocks.vtk"};
 
 std::string checksum(const fs::path& p)
 {
@@ -87,6 +88,7 @@ struct RunArgs {
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
     bool no_figures = false, force = false, reduced = false, no_morph = false;
+    bool keep_failed = false; ///< a run that fails at improvement writes failed-mesh.vtu, failed-blocks.vtk
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
 
@@ -148,11 +150,17 @@ int run_run(const RunArgs& a, const Console& con)
         }
     } cleanup{stage_dir};
 
-    auto fail = [&](int code, const std::string& stage, const std::string& why) -> int {
-        write_json(a.outdir / "run-failed.json",
-                   {{"hexmap_version", hexmap::version}, {"failed_stage", stage}, {"reason", why}});
-        std::cerr << "hexmap: run failed at " << stage << ": " << why << " (nothing written but "
-                  << (a.outdir / "run-failed.json").string() << ")\n";
+    auto fail = [&](int code, const std::string& stage, const std::string& why, const json& details = json::object(),
+                    const std::string& kept = std::string()) -> int {
+        json j = {{"hexmap_version", hexmap::version}, {"failed_stage", stage}, {"reason", why}};
+        j.update(details);
+        write_json(a.outdir / "run-failed.json", j);
+        if (kept.empty())
+            std::cerr << "hexmap: run failed at " << stage << ": " << why << " (nothing written but "
+                      << (a.outdir / "run-failed.json").string() << ")\n";
+        else
+            std::cerr << "hexmap: run failed at " << stage << ": " << why << " (" << kept << "; details in "
+                      << (a.outdir / "run-failed.json").string() << ")\n";
         return code;
     };
 
@@ -203,8 +211,19 @@ int run_run(const RunArgs& a, const Console& con)
         return fail(goal_missed, "mapping", r.failure);
     case PipelineStage::meshing:
         return fail(goal_missed, "meshing", r.failure);
-    case PipelineStage::improvement:
-        return fail(goal_missed, "improvement", r.failure);
+    case PipelineStage::improvement: {
+        // Where the elements are that could not be made valid, and on request the mesh itself,
+        // under names that do not look like a result.
+        const json details = {{"quality_improved", quality_json(r.quality_improved)}};
+        std::string kept;
+        if (a.keep_failed) {
+            io::write_blocks(a.outdir / "failed-blocks.vtk", r.map.blocks);
+            io::write_hex_mesh(a.outdir / "failed-mesh.vtu", r.mesh.mesh);
+            kept = "wrote " + (a.outdir / "failed-mesh.vtu").string() +
+                   " for inspection, its cell data scaled_jacobian marking the inverted elements";
+        }
+        return fail(goal_missed, "improvement", r.failure, details, kept);
+    }
     case PipelineStage::none:
         break;
     }
@@ -340,6 +359,9 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
                 "after registration, go straight to the enclose and normal mapping steps (default: first deform the "
                 "template surface smoothly onto the target, carrying the blocks along)");
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
+    c->add_flag("--keep-failed", a->keep_failed,
+                "when elements stay inverted after improvement, write the mesh as failed-mesh.vtu (and "
+                "failed-blocks.vtk) for inspection; run-failed.json lists the worst elements either way");
     c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
     c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");
     out.push_back({c, [a, &con] { return run_run(*a, con); }});
