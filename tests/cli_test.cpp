@@ -321,19 +321,20 @@ TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
     EXPECT_FALSE(fs::exists(out));
 }
 
-// A run whose mesh keeps inverted elements (a C5 vertebra template onto a C4: thin rims, see
-// the README's limits) exits 6 and leaves no result; run-failed.json says where the worst
-// elements are, and --keep-failed adds the mesh under a name that is not a result. (Should this
-// case ever pass, the test needs another failing one.)
+// A run whose mesh keeps inverted elements (a C5 vertebra template onto another person's C5:
+// thin rims, see the README's limits) exits 6 and leaves no result; run-failed.json says where
+// the worst elements are, and --keep-failed adds the mesh under a name that is not a result.
+// (Should this case ever pass, the test needs another failing one.)
 TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
 {
     HEXMAP_REQUIRE_SHARED(own, "vertebra/spinetoolkit_verse581_C5.stl");
-    HEXMAP_REQUIRE_SHARED(target, "vertebra/spinetoolkit_verse581_C4.stl");
+    HEXMAP_REQUIRE_SHARED(target, "vertebra/spinetoolkit_verse631_C5.stl");
     const fs::path templ = dir_ / "c5.vtk", out = dir_ / "run";
     Outcome r = hexmap("blocks " + own.string() + " --kind voxel --block-size 3 -o " + templ.string());
     ASSERT_EQ(r.code, 0) << r.err;
     const std::string run = "run --template " + templ.string() + " --template-surface " + own.string() +
-                            " --target " + target.string() + " -o " + out.string() + " --no-figures";
+                            " --target " + target.string() + " -o " + out.string() +
+                            " --no-figures --elements 4000 --improve-rounds 1";
     r = hexmap(run);
     ASSERT_EQ(r.code, 6) << r.err;
     EXPECT_NE(r.err.find("still inverted after improvement"), std::string::npos) << r.err;
@@ -355,6 +356,25 @@ TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
     EXPECT_TRUE(fs::exists(out / "failed-blocks.vtk"));
     const HexMesh kept = io::read_hex_mesh(out / "failed-mesh.vtu");
     EXPECT_EQ(summarize_quality(kept).sj_nonpositive.count, inverted);
+}
+
+// A voxel template of a C5 vertebra run onto the C4 of the same person: a valid mesh (the
+// first round of improvement leaves a few elements inverted, the next rounds untangle them).
+TEST_F(CliTest, SlowVertebraTemplateOntoTheNextLevelGivesAValidMesh)
+{
+    HEXMAP_REQUIRE_SHARED(own, "vertebra/spinetoolkit_verse581_C5.stl");
+    HEXMAP_REQUIRE_SHARED(target, "vertebra/spinetoolkit_verse581_C4.stl");
+    const fs::path templ = dir_ / "c5.vtk", out = dir_ / "run";
+    Outcome r = hexmap("blocks " + own.string() + " --kind voxel --block-size 3 -o " + templ.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    r = hexmap("run --template " + templ.string() + " --template-surface " + own.string() + " --target " +
+               target.string() + " -o " + out.string() + " --no-figures");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const HexMesh mesh = io::read_hex_mesh(out / "mesh.vtu");
+    const QualitySummary q = summarize_quality(mesh);
+    EXPECT_EQ(q.sj_nonpositive.count, 0u);
+    EXPECT_GT(q.min_scaled_jacobian, 0.0);
+    EXPECT_GT(mesh.elements.size(), 10000u);
 }
 
 // A voxel template made on one phalanx, run onto another person's phalanx.

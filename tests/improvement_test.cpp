@@ -1,3 +1,5 @@
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
@@ -6,6 +8,7 @@
 #include "hexmap/algorithms/improvement.h"
 #include "hexmap/algorithms/meshing.h"
 #include "hexmap/algorithms/quality.h"
+#include "hexmap/core/errors.h"
 
 namespace hexmap {
 namespace {
@@ -39,28 +42,68 @@ TriangleSurface cube_surface()
     return cube;
 }
 
-TEST(ImprovementTest, UntanglesATangledMesh)
+/// The 4x4x4 mesh of the cube [0, 4]^3 with its interior nodes scrambled by up to
+/// `amplitude` / 2 mm per axis (a fixed pseudo-random sequence from `seed`): many elements
+/// inverted, the boundary on the cube's surface.
+HexMesh tangled_box(unsigned seed, double amplitude)
 {
-    // A cube meshed 4x4x4 on the cube's own surface, with interior nodes scrambled: many
-    // elements inverted, boundary on the surface.
-    const TriangleSurface cube = cube_surface();
-    const SurfaceIndex idx(cube);
     HexMesh m = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
     const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
-    unsigned state = 12345;
+    unsigned state = seed;
     auto rnd = [&state] {
         state = state * 1103515245u + 12345u;
         return ((state >> 8) & 0xffff) / 65535.0 - 0.5;
     };
     for (size_t i = 0; i < m.points.size(); ++i)
         if (!t.is_exterior[i])
-            m.points[i] += 1.6 * Vec3(rnd(), rnd(), rnd());
+            m.points[i] += amplitude * Vec3(rnd(), rnd(), rnd());
+    return m;
+}
+
+TEST(ImprovementTest, UntanglesATangledMesh)
+{
+    // A cube meshed 4x4x4 on the cube's own surface, with interior nodes scrambled: many
+    // elements inverted, boundary on the surface.
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    HexMesh m = tangled_box(12345, 1.6);
+    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
     ASSERT_LE(min_sj(m), 0.0);
     const ImproveResult r = improve_mesh(m, idx, {}, {});
     EXPECT_EQ(r.inverted_after, 0);
     EXPECT_GT(min_sj(m), 0.3);
     for (int v : t.exterior_vertices)
         EXPECT_LT(idx.closest_point(m.points[v]).distance, 1e-3);
+}
+
+// With a budget too small for one round, further rounds start from the best mesh so far: they
+// never end worse than one round, and they stop once nothing is inverted.
+TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    const HexMesh tangled = tangled_box(777, 1.8);
+    ImproveOptions o;
+    o.max_sweeps = 1;
+    o.restarts = 0;
+    HexMesh one = tangled;
+    const ImproveResult r1 = improve_mesh(one, idx, {}, o);
+    ASSERT_GT(r1.inverted_after, 0) << "one sweep should not untangle this mesh";
+    EXPECT_EQ(r1.rounds, 1);
+    o.restarts = 6;
+    HexMesh more = tangled;
+    const ImproveResult r2 = improve_mesh(more, idx, {}, o);
+    EXPECT_GT(r2.rounds, 1);
+    EXPECT_LE(r2.inverted_after, r1.inverted_after);
+    EXPECT_EQ(r2.inverted_after, static_cast<int>(std::count_if(more.elements.begin(), more.elements.end(), [&](const Hex& h) {
+                  return hex_scaled_jacobian(hex::corners_of(more.points, h)) <= 0;
+              })));
+    EXPECT_LE(r2.rounds, 7);
+    // A valid mesh needs one round only.
+    HexMesh good = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    EXPECT_EQ(improve_mesh(good, idx, {}, o).rounds, 1);
+    o.restarts = -1;
+    EXPECT_THROW(improve_mesh(good, idx, {}, o), hexmap::InvalidInput);
 }
 
 // The corner node of a cube mesh slid along the top face, away from the corner: the mesh

@@ -79,6 +79,16 @@ inline CLI::Validator positive()
         "POSITIVE");
 }
 
+/// The `--improve-rounds N` option (1 to 10): rounds of improvement while elements stay inverted.
+inline void add_improve_rounds(CLI::App* c, int& rounds)
+{
+    c->add_option("--improve-rounds", rounds,
+                  "rounds of improvement at most; a round after the first starts from the best mesh so far "
+                  "and runs only while elements are still inverted")
+        ->check(CLI::Range(1, 10))
+        ->capture_default_str();
+}
+
 /// Throws IoError when `p` exists and overwriting was not asked for.
 void refuse_overwrite(const fs::path& p, bool force);
 /// Checks output paths before any work: distinct, in existing directories, not overwriting

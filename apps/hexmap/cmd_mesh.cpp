@@ -31,6 +31,7 @@ struct MeshArgs {
          no_pillow = false;
     std::string projection = "closest";
     double target_min_sj = 0.5;
+    int improve_rounds = hexmap::ImproveOptions{}.restarts + 1;
 };
 
 void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, const std::vector<char>& surface_nodes,
@@ -43,14 +44,21 @@ void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, co
         io::write_hex_mesh(p, mesh, wo);
 }
 
-int run_mesh(const MeshArgs& a, const Console& con)
+/// Mesh outputs must have a mesh format's extension; none of them nor the report may exist
+/// unless `force`.
+void check_mesh_outputs(const std::vector<fs::path>& outputs, const fs::path& report, bool force)
 {
-    for (const fs::path& p : a.outputs)
+    for (const fs::path& p : outputs)
         if (!io::is_mesh_format(p))
             throw IoError(p.string() + ": unknown mesh format (use .vtu, .vtk, .inp, .feb or .msh)");
-    std::vector<fs::path> all = a.outputs;
-    all.push_back(a.report);
-    check_outputs(all, a.force);
+    std::vector<fs::path> all = outputs;
+    all.push_back(report);
+    check_outputs(all, force);
+}
+
+int run_mesh(const MeshArgs& a, const Console& con)
+{
+    check_mesh_outputs(a.outputs, a.report, a.force);
     json report;
     report["hexmap_version"] = hexmap::version;
     report["units"] = "mm";
@@ -101,6 +109,7 @@ int run_mesh(const MeshArgs& a, const Console& con)
         const auto t1 = std::chrono::steady_clock::now();
         ImproveOptions io;
         io.target_min_sj = a.target_min_sj;
+        io.restarts = a.improve_rounds - 1;
         ir = improve_mesh(m.mesh, index, m.surface_node, io, con.callback());
         t_improve = seconds_since(t1);
         qs.push_back(summarize_quality(m.mesh));
@@ -190,16 +199,16 @@ int run_quality(const QualityArgs& a, const Console& con)
 }
 
 struct ImproveArgs {
-    fs::path mesh, surface, output, report;
+    fs::path mesh, surface, report;
+    std::vector<fs::path> outputs;
     double target_min_sj = 0.5;
+    int improve_rounds = hexmap::ImproveOptions{}.restarts + 1;
     bool force = false;
 };
 
 int run_improve(const ImproveArgs& a, const Console& con)
 {
-    if (!io::is_mesh_format(a.output))
-        throw IoError(a.output.string() + ": unknown mesh format (use .vtu, .vtk, .inp, .feb or .msh)");
-    check_outputs({a.output, a.report}, a.force);
+    check_mesh_outputs(a.outputs, a.report, a.force);
     con(MessageKind::stage, "read");
     HexMesh mesh = io::read_hex_mesh(a.mesh);
     const TriangleSurface surface = load_surface(a.surface, con, nullptr);
@@ -209,6 +218,7 @@ int run_improve(const ImproveArgs& a, const Console& con)
     const auto t0 = std::chrono::steady_clock::now();
     ImproveOptions o;
     o.target_min_sj = a.target_min_sj;
+    o.restarts = a.improve_rounds - 1;
     const ImproveResult r = improve_mesh(mesh, index, {}, o, con.callback());
     const double t = seconds_since(t0);
     const QualitySummary q1 = summarize_quality(mesh);
@@ -220,7 +230,7 @@ int run_improve(const ImproveArgs& a, const Console& con)
                                             " element(s) are still inverted; no mesh written " + see_report(a.report));
     }
     con(MessageKind::stage, "write");
-    io::write_hex_mesh(a.output, mesh);
+    write_outputs(a.outputs, mesh, {}, false);
     if (!a.report.empty())
         write_json(a.report, {{"hexmap_version", hexmap::version},
                               {"before", quality_json(q0)},
@@ -230,11 +240,13 @@ int run_improve(const ImproveArgs& a, const Console& con)
                               {"kept_input", r.kept_input},
                               {"elements_below_goal_count", r.below_goal_count},
                               {"worst_elements_below_goal", r.below_goal},
+                              {"rounds", r.rounds},
                               {"seconds", t}});
     if (!con.quiet) {
         std::printf("improvement %.3f s, goal min SJ %.2f %s\n", t, a.target_min_sj, r.goal_reached ? "reached" : "NOT reached");
         std::printf("%s", quality_table({"before", "after"}, {q0, q1}, {nullptr, &fid}).c_str());
-        std::printf("wrote %s\n", a.output.string().c_str());
+        for (const fs::path& p : a.outputs)
+            std::printf("wrote %s\n", p.string().c_str());
     }
 
     if (!r.goal_reached)
@@ -267,6 +279,7 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
     c->add_flag("--no-improve", a->no_improve,
                 "skip untangling and optimisation after meshing (default: improve, boundary kept on the surface)");
     c->add_flag("--allow-inverted", a->allow_inverted, "write the mesh even if elements are inverted");
+    add_improve_rounds(c, a->improve_rounds);
     c->add_option("--target-min-sj", a->target_min_sj, "improvement goal for the minimum scaled Jacobian")
         ->check(CLI::Range(0.0, 0.99))
         ->capture_default_str();
@@ -293,10 +306,12 @@ void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>
     CLI::App* c = app.add_subcommand("improve", "untangle and optimise a hex mesh, boundary nodes kept on the surface");
     c->add_option("mesh", a->mesh, "hex mesh: .vtk (legacy), .vtu, .inp (Abaqus), .msh (Gmsh 2), .feb (FEBio)")->required();
     c->add_option("--surface", a->surface, "bone surface, mm")->required();
+    add_improve_rounds(c, a->improve_rounds);
     c->add_option("--target-min-sj", a->target_min_sj, "goal for the minimum scaled Jacobian")
         ->check(CLI::Range(0.0, 0.99))
         ->capture_default_str();
-    c->add_option("-o,--output", a->output, "improved mesh (.vtu .vtk .inp .feb .msh)")->required();
+    c->add_option("-o,--output", a->outputs, "improved mesh file(s): .vtu .vtk .inp .feb .msh (repeat -o for several)")
+        ->required();
     c->add_option("--report", a->report, "JSON report");
     c->add_flag("-f,--force", a->force, "overwrite existing output files");
     out.push_back({c, [a, &con] { return run_improve(*a, con); }});

@@ -87,6 +87,7 @@ struct RunArgs {
     long long elements = 0;
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
+    int improve_rounds = hexmap::ImproveOptions{}.restarts + 1;
     bool no_figures = false, force = false, reduced = false, no_morph = false;
     bool keep_failed = false; ///< a run that fails at improvement writes failed-mesh.vtu, failed-blocks.vtk
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
@@ -99,6 +100,13 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
     o << "- template: `" << a.templ.string() << "` (" << r.map.blocks.blocks.size() << " blocks)\n";
     o << "- template surface: `" << a.template_surface.string() << "`\n";
     o << "- target: `" << a.target.string() << "`\n";
+    o << "- options: "
+      << (a.element_size > 0   ? "element size " + std::to_string(a.element_size) + " mm"
+          : a.elements > 0     ? "about " + std::to_string(a.elements) + " elements"
+                               : std::string("the template's own seeds"))
+      << ", " << a.mode << " registration" << (a.no_morph ? ", no morph" : "")
+      << (a.mirror.empty() ? "" : ", target mirrored in " + a.mirror) << ", improvement aiming at min SJ "
+      << a.target_min_sj << " in at most " << a.improve_rounds << " round(s)\n";
     o << "- hexmap " << hexmap::version << ", lengths in mm\n\n";
     o << "## Verdict\n\n";
     if (verdict.empty())
@@ -126,9 +134,10 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
 int run_run(const RunArgs& a, const Console& con)
 {
     // Refuse to mix with an earlier result unless asked; with --force, clear it first so a
-    // failure cannot leave an old result looking like this run's.
+    // failure cannot leave an old result looking like this run's. An earlier failure's
+    // run-failed.json is a record, not a result: it is replaced without asking.
     for (const char* f : result_files)
-        if (fs::exists(a.outdir / f) && !a.force)
+        if (fs::exists(a.outdir / f) && !a.force && std::string(f) != "run-failed.json")
             throw IoError((a.outdir / f).string() + ": already exists (use --force to replace the results in " +
                           a.outdir.string() + ")");
     std::error_code ec;
@@ -189,6 +198,7 @@ int run_run(const RunArgs& a, const Console& con)
     po.element_size = a.element_size;
     po.elements = a.elements;
     po.improve.target_min_sj = a.target_min_sj;
+    po.improve.restarts = a.improve_rounds - 1;
     PipelineResult r;
     try {
         if (a.mirror.empty()) {
@@ -219,8 +229,8 @@ int run_run(const RunArgs& a, const Console& con)
         if (a.keep_failed) {
             io::write_blocks(a.outdir / "failed-blocks.vtk", r.map.blocks);
             io::write_hex_mesh(a.outdir / "failed-mesh.vtu", r.mesh.mesh);
-            kept = "wrote " + (a.outdir / "failed-mesh.vtu").string() +
-                   " for inspection, its cell data scaled_jacobian marking the inverted elements";
+            kept = "wrote " + (a.outdir / "failed-mesh.vtu").string() + " and failed-blocks.vtk for inspection, " +
+                   "the cell data scaled_jacobian marking the inverted elements";
         }
         return fail(goal_missed, "improvement", r.failure, details, kept);
     }
@@ -233,7 +243,7 @@ int run_run(const RunArgs& a, const Console& con)
         con(MessageKind::warning, "registration stopped at its iteration limit before meeting its tolerance");
     if (r.quality_improved.min_scaled_jacobian < a.goal_min_sj)
         verdict.push_back("minimum scaled Jacobian " + std::to_string(r.quality_improved.min_scaled_jacobian) +
-                          " < " + std::to_string(a.goal_min_sj) + " (worst element " +
+                          " < " + std::to_string(a.goal_min_sj) + " (worst element, counted from 0, " +
                           std::to_string(r.quality_improved.worst[0].element) + ", block " +
                           std::to_string(r.quality_improved.worst[0].block) + ")");
     if (r.fidelity.mesh_to_surface.max > 1e-3)
@@ -248,6 +258,18 @@ int run_run(const RunArgs& a, const Console& con)
 
     const auto& reg = r.map.registration;
     report["mirror_target"] = a.mirror.empty() ? json(nullptr) : json(a.mirror);
+    // The options that shape the result, so that two reports can be told apart.
+    report["options"] = {{"element_size_mm", a.element_size > 0 ? json(a.element_size) : json(nullptr)},
+                         {"elements", a.elements > 0 ? json(a.elements) : json(nullptr)},
+                         {"seeds", a.element_size > 0 || a.elements > 0 ? "computed on the mapped blocks"
+                                                                        : "the template's own"},
+                         {"mode", a.mode},
+                         {"morph", !a.no_morph},
+                         {"mirror_target", a.mirror.empty() ? json(nullptr) : json(a.mirror)},
+                         {"target_min_sj", a.target_min_sj},
+                         {"goal_min_sj", a.goal_min_sj},
+                         {"improve_rounds", a.improve_rounds},
+                         {"c3d8r", a.reduced}};
     report["registration"] = {{"mode", a.mode},
                               {"rms_forward_mm", reg.rms_forward},
                               {"rms_backward_mm", reg.rms_backward},
@@ -350,6 +372,7 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
         ->check(CLI::IsMember({"rigid", "similarity", "affine"}))
         ->capture_default_str();
     c->add_option("--target-min-sj", a->target_min_sj, "what improvement aims at")->capture_default_str();
+    add_improve_rounds(c, a->improve_rounds);
     c->add_option("--goal-min-sj", a->goal_min_sj, "the verdict's goal for the minimum scaled Jacobian")->capture_default_str();
     c->add_option("--mirror-target", a->mirror,
                   "mirror the target across this axis before mapping (a right-side template onto a left bone); "

@@ -80,8 +80,12 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
 
 } // namespace
 
-ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
-                           const ImproveOptions& options, const ProgressCallback& progress)
+namespace {
+
+/// One round: boundary onto the surface, coverage relaxation, gap closing, optimisation, gap
+/// closing again with a second optimisation.
+ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
+                            const ImproveOptions& options, const ProgressCallback& progress)
 {
     if (!surface_nodes.empty() && surface_nodes.size() != mesh.points.size())
         throw InvalidInput("improvement: " + std::to_string(surface_nodes.size()) + " surface-node flags for " +
@@ -189,6 +193,51 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     r.below_goal_count = static_cast<int>(bad.size());
     for (size_t i = 0; i < bad.size() && i < 100; ++i)
         r.below_goal.push_back(bad[i].second);
+    return r;
+}
+
+} // namespace
+
+ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
+                           const ImproveOptions& options, const ProgressCallback& progress)
+{
+    if (options.restarts < 0)
+        throw InvalidInput("improvement: restarts must be >= 0, got " + std::to_string(options.restarts));
+    ImproveResult r = improve_round(mesh, surface, surface_nodes, options, progress);
+    // Each round starts by putting the boundary back on the surface and spreading it, which
+    // can undo some of what the round before reached: the best round is kept (fewest inverted
+    // elements, then the highest minimum).
+    std::vector<Vec3> best = mesh.points;
+    ImproveResult best_r = r;
+    for (int k = 0; k < options.restarts && best_r.inverted_after > 0; ++k) {
+        report(progress, MessageKind::info,
+               "improvement: " + std::to_string(best_r.inverted_after) + " element(s) still inverted; round " +
+                   std::to_string(k + 2));
+        const ImproveResult again = improve_round(mesh, surface, surface_nodes, options, progress);
+        r.gap_moves += again.gap_moves;
+        r.optimization.sweeps += again.optimization.sweeps;
+        r.optimization.moves += again.optimization.moves;
+        ++r.rounds;
+        if (again.inverted_after < best_r.inverted_after ||
+            (again.inverted_after == best_r.inverted_after && again.min_sj_after > best_r.min_sj_after)) {
+            best = mesh.points;
+            best_r = again;
+        } else {
+            mesh.points = best; // the next round starts from the best so far
+        }
+    }
+    if (r.rounds > 1) {
+        mesh.points = best;
+        r.min_sj_after = best_r.min_sj_after;
+        r.inverted_after = best_r.inverted_after;
+        r.goal_reached = best_r.goal_reached;
+        r.kept_input = r.kept_input && best_r.kept_input;
+        r.optimization.min_quality_after = best_r.optimization.min_quality_after;
+        r.optimization.inverted_after = best_r.optimization.inverted_after;
+        r.optimization.target_reached = best_r.optimization.target_reached;
+        r.below_goal_count = best_r.below_goal_count;
+        r.below_goal = best_r.below_goal;
+    }
     return r;
 }
 

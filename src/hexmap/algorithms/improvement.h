@@ -29,6 +29,11 @@ struct ImproveOptions {
     /// nodes onto sharp rims and into pits that relaxation leaves short. 0: off.
     double gap_distance = 0.5;
     int gap_passes = 3; ///< passes of gap closing (each rebuilds the mesh boundary)
+    /// When elements are still inverted after a round (all of the above), start another from
+    /// the best mesh so far, at most this many times: the boundary spread afresh and the
+    /// optimiser's patience reset often untangle what a round left. The best round is returned
+    /// (fewest inverted elements, then the highest minimum). >= 0.
+    int restarts = 3;
 };
 
 /// Outcome of improve_mesh.
@@ -41,6 +46,7 @@ struct ImproveResult {
     bool goal_reached = false; ///< min_sj_after >= target_min_sj
     bool kept_input = false;   ///< the result was worse than the input, so the input was returned
     int gap_moves = 0;         ///< boundary nodes moved by gap closing
+    int rounds = 1;            ///< rounds run (1 + restarts used)
     HexOptimizationResult optimization;
     int below_goal_count = 0;    ///< elements still below the goal
     std::vector<int> below_goal; ///< the worst of them (at most 100, worst first)

@@ -93,7 +93,7 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
     if (r.quality_improved.sj_nonpositive.count > 0) {
         r.failed_stage = PipelineStage::improvement;
         r.failure = std::to_string(r.quality_improved.sj_nonpositive.count) +
-                    " element(s) still inverted after improvement (worst: element " +
+                    " element(s) still inverted after improvement (worst: element, counted from 0, " +
                     std::to_string(r.quality_improved.worst.empty() ? -1 : r.quality_improved.worst[0].element) +
                     ", block " + std::to_string(r.quality_improved.worst.empty() ? -1 : r.quality_improved.worst[0].block) +
                     ")";

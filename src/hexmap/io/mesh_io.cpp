@@ -26,6 +26,9 @@ HexMesh read_hex_mesh(const std::filesystem::path& path)
     const std::string e = lower_extension(path);
     if (e == ".inp" || e == ".msh" || e == ".feb")
         return read_fe_mesh(path);
+    if (e != ".vtk" && e != ".vtu")
+        throw IoError(path.string() + ": unknown hex mesh file extension '" + path.extension().string() +
+                      "' (expected .vtk, .vtu, .inp, .msh or .feb)");
     HexGrid g = read_hex_grid(path);
     HexMesh m;
     m.points = std::move(g.points);
