@@ -12,6 +12,7 @@
 
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/algorithms/fidelity.h"
+#include "hexmap/algorithms/improvement.h"
 #include "hexmap/algorithms/registration.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
@@ -78,6 +79,9 @@ inline CLI::Validator positive()
         },
         "POSITIVE");
 }
+
+/// Rounds of improvement by default: the first and ImproveOptions' restarts.
+inline int default_improve_rounds() { return ImproveOptions{}.restarts + 1; }
 
 /// The `--improve-rounds N` option (1 to 10): rounds of improvement while elements stay inverted.
 inline void add_improve_rounds(CLI::App* c, int& rounds)

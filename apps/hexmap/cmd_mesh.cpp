@@ -31,7 +31,7 @@ struct MeshArgs {
          no_pillow = false;
     std::string projection = "closest";
     double target_min_sj = 0.5;
-    int improve_rounds = hexmap::ImproveOptions{}.restarts + 1;
+    int improve_rounds = default_improve_rounds();
 };
 
 void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, const std::vector<char>& surface_nodes,
@@ -202,7 +202,7 @@ struct ImproveArgs {
     fs::path mesh, surface, report;
     std::vector<fs::path> outputs;
     double target_min_sj = 0.5;
-    int improve_rounds = hexmap::ImproveOptions{}.restarts + 1;
+    int improve_rounds = default_improve_rounds();
     bool force = false;
 };
 

@@ -87,7 +87,7 @@ struct RunArgs {
     long long elements = 0;
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
-    int improve_rounds = hexmap::ImproveOptions{}.restarts + 1;
+    int improve_rounds = default_improve_rounds();
     bool no_figures = false, force = false, reduced = false, no_morph = false;
     bool keep_failed = false; ///< a run that fails at improvement writes failed-mesh.vtu, failed-blocks.vtk
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back

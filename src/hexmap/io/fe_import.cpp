@@ -11,6 +11,20 @@ namespace hexmap::io {
 
 namespace fe_detail {
 
+std::string_view trim(std::string_view s)
+{
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
+        s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+        s.remove_suffix(1);
+    return s;
+}
+
+std::string_view unquoted(std::string_view s)
+{
+    return s.size() >= 2 && s.front() == '"' && s.back() == '"' ? s.substr(1, s.size() - 2) : s;
+}
+
 int block_of_set_name(const std::string& set_name)
 {
     const std::string s = detail::lower(set_name);

@@ -34,6 +34,12 @@ struct IdMesh {
     std::vector<IdRange> block_ranges;
 };
 
+/// `s` without leading and trailing spaces, tabs and carriage returns.
+std::string_view trim(std::string_view s);
+
+/// `s` without one pair of surrounding double quotes, if it has them.
+std::string_view unquoted(std::string_view s);
+
 /// Block id of a set named `BLOCK_<id>` (any case), or -1.
 int block_of_set_name(const std::string& set_name);
 

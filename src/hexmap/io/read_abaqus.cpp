@@ -11,14 +11,7 @@ namespace hexmap::io {
 
 namespace {
 
-std::string_view trim(std::string_view s)
-{
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
-        s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-        s.remove_suffix(1);
-    return s;
-}
+using fe_detail::trim;
 
 /// Comma-separated fields of a line, trimmed (an empty last field after a trailing comma is dropped).
 std::vector<std::string_view> fields(std::string_view line)
@@ -76,10 +69,8 @@ Keyword keyword_of(std::string_view line)
             k.params.emplace_back(upper_without_spaces(f[i]), std::string());
         else
         {
-            std::string_view v = trim(f[i].substr(eq + 1));
-            if (v.size() >= 2 && v.front() == '"' && v.back() == '"')
-                v = v.substr(1, v.size() - 2);
-            k.params.emplace_back(upper_without_spaces(f[i].substr(0, eq)), std::string(v));
+            k.params.emplace_back(upper_without_spaces(f[i].substr(0, eq)),
+                                  std::string(fe_detail::unquoted(trim(f[i].substr(eq + 1)))));
         }
     }
     return k;

@@ -1,7 +1,6 @@
 // Reader of Gmsh 2.x ASCII meshes (hexahedra only).
 #include <algorithm>
 #include <array>
-#include <limits>
 #include <string>
 #include <unordered_map>
 #include <string_view>
@@ -31,6 +30,13 @@ bool is_lower_dimensional(std::int64_t type)
 
 constexpr std::int64_t gmsh_hexahedron = 5;
 
+/// Consumes the token closing a section; fails naming it and what came before.
+void expect_end(detail::Cursor& c, const char* end, const std::string& after)
+{
+    if (c.expect_token(end) != end)
+        c.fail(std::string(end) + " expected" + (after.empty() ? "" : " after " + after));
+}
+
 } // namespace
 
 HexMesh parse_gmsh(std::string_view text, const std::string& name)
@@ -52,8 +58,7 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
                 c.fail("Gmsh format " + detail::number_text(version) + " is not supported: save the mesh as version 2.2");
             if (file_type != 0)
                 c.fail("binary Gmsh files are not supported: save the mesh as ASCII (version 2.2)");
-            if (c.expect_token("$EndMeshFormat") != "$EndMeshFormat")
-                c.fail("$EndMeshFormat expected");
+            expect_end(c, "$EndMeshFormat", "");
             format_seen = true;
         } else if (section == "$Nodes") {
             if (!format_seen)
@@ -69,8 +74,7 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
                 m.node_id.push_back(id);
                 m.points.push_back(p);
             }
-            if (c.expect_token("$EndNodes") != "$EndNodes")
-                c.fail("$EndNodes expected after " + std::to_string(n) + " nodes");
+            expect_end(c, "$EndNodes", std::to_string(n) + " nodes");
             nodes_seen = true;
         } else if (section == "$Elements") {
             if (!nodes_seen)
@@ -104,25 +108,17 @@ HexMesh parse_gmsh(std::string_view text, const std::string& name)
                            ", not an 8-node hexahedron (type 5)");
                 }
             }
-            if (c.expect_token("$EndElements") != "$EndElements")
-                c.fail("$EndElements expected after " + std::to_string(n) + " elements");
+            expect_end(c, "$EndElements", std::to_string(n) + " elements");
         } else if (section == "$PhysicalNames") {
             const std::int64_t n = c.count("physical name count");
             for (std::int64_t i = 0; i < n; ++i) {
                 c.integer("dimension");
                 const std::int64_t tag = c.integer("physical tag");
-                std::string_view rest = c.line();
-                while (!rest.empty() && (rest.front() == ' ' || rest.front() == '\t'))
-                    rest.remove_prefix(1);
-                while (!rest.empty() && (rest.back() == ' ' || rest.back() == '\t'))
-                    rest.remove_suffix(1);
-                if (rest.size() >= 2 && rest.front() == '"' && rest.back() == '"')
-                    rest = rest.substr(1, rest.size() - 2);
-                if (const int b = fe_detail::block_of_set_name(std::string(rest)); b >= 0)
+                const std::string_view name_of_tag = fe_detail::unquoted(fe_detail::trim(c.line()));
+                if (const int b = fe_detail::block_of_set_name(std::string(name_of_tag)); b >= 0)
                     block_of_physical[tag] = b;
             }
-            if (c.expect_token("$EndPhysicalNames") != "$EndPhysicalNames")
-                c.fail("$EndPhysicalNames expected after " + std::to_string(n) + " names");
+            expect_end(c, "$EndPhysicalNames", std::to_string(n) + " names");
         } else if (section.size() > 1 && section.front() == '$') {
             // Another section ($PhysicalNames, $NodeData, ...): skipped to its end.
             const std::string end = "$End" + std::string(section.substr(1));
