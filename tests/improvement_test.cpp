@@ -99,6 +99,18 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
                   return hex_scaled_jacobian(hex::corners_of(more.points, h)) <= 0;
               })));
     EXPECT_LE(r2.rounds, 7);
+    // Asked to go on while the minimum is below a level this budget cannot reach, every round
+    // is used; the result is still the best of them.
+    o.restart_below_sj = 0.99;
+    HexMesh all = tangled;
+    const ImproveResult r3 = improve_mesh(all, idx, {}, o);
+    EXPECT_EQ(r3.rounds, 7);
+    EXPECT_LE(r3.inverted_after, r2.inverted_after);
+    EXPECT_LT(r3.min_sj_after, 0.99);
+    o.restart_below_sj = 1.0;
+    HexMesh bad_option = tangled;
+    EXPECT_THROW(improve_mesh(bad_option, idx, {}, o), hexmap::InvalidInput);
+    o.restart_below_sj = 0.0;
     // A valid mesh needs one round only.
     HexMesh good = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
     EXPECT_EQ(improve_mesh(good, idx, {}, o).rounds, 1);

@@ -199,6 +199,7 @@ int run_run(const RunArgs& a, const Console& con)
     po.elements = a.elements;
     po.improve.target_min_sj = a.target_min_sj;
     po.improve.restarts = a.improve_rounds - 1;
+    po.improve.restart_below_sj = std::min(a.goal_min_sj, a.target_min_sj); // rounds also go on below the goal
     PipelineResult r;
     try {
         if (a.mirror.empty()) {

@@ -203,16 +203,26 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
 {
     if (options.restarts < 0)
         throw InvalidInput("improvement: restarts must be >= 0, got " + std::to_string(options.restarts));
+    if (!(options.restart_below_sj >= 0 && options.restart_below_sj < 1))
+        throw InvalidInput("improvement: restart_below_sj must be in [0, 1), got " +
+                           std::to_string(options.restart_below_sj));
     ImproveResult r = improve_round(mesh, surface, surface_nodes, options, progress);
     // Each round starts by putting the boundary back on the surface and spreading it, which
     // can undo some of what the round before reached: the best round is kept (fewest inverted
     // elements, then the highest minimum).
     std::vector<Vec3> best = mesh.points;
     ImproveResult best_r = r;
-    for (int k = 0; k < options.restarts && best_r.inverted_after > 0; ++k) {
+    auto short_of_goal = [&](const ImproveResult& x) {
+        return x.inverted_after > 0 || x.min_sj_after < options.restart_below_sj;
+    };
+    for (int k = 0; k < options.restarts && short_of_goal(best_r); ++k) {
         report(progress, MessageKind::info,
-               "improvement: " + std::to_string(best_r.inverted_after) + " element(s) still inverted; round " +
-                   std::to_string(k + 2));
+               "improvement: " +
+                   (best_r.inverted_after > 0
+                        ? std::to_string(best_r.inverted_after) + " element(s) still inverted"
+                        : "min scaled Jacobian " + std::to_string(best_r.min_sj_after) + " still below " +
+                              std::to_string(options.restart_below_sj)) +
+                   "; round " + std::to_string(k + 2));
         const ImproveResult again = improve_round(mesh, surface, surface_nodes, options, progress);
         r.gap_moves += again.gap_moves;
         r.optimization.sweeps += again.optimization.sweeps;

@@ -29,11 +29,15 @@ struct ImproveOptions {
     /// nodes onto sharp rims and into pits that relaxation leaves short. 0: off.
     double gap_distance = 0.5;
     int gap_passes = 3; ///< passes of gap closing (each rebuilds the mesh boundary)
-    /// When elements are still inverted after a round (all of the above), start another from
-    /// the best mesh so far, at most this many times: the boundary spread afresh and the
-    /// optimiser's patience reset often untangle what a round left. The best round is returned
-    /// (fewest inverted elements, then the highest minimum). >= 0.
+    /// When elements are still inverted after a round (all of the above), or the minimum scaled
+    /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
+    /// most this many times: the boundary spread afresh and the optimiser's patience reset often
+    /// untangle what a round left. The best round is returned (fewest inverted elements, then
+    /// the highest minimum). >= 0.
     int restarts = 3;
+    /// Rounds go on (see `restarts`) while the minimum scaled Jacobian is below this, [0, 1);
+    /// 0: only while elements are inverted.
+    double restart_below_sj = 0.0;
 };
 
 /// Outcome of improve_mesh.
