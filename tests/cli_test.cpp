@@ -132,6 +132,20 @@ TEST_F(CliTest, QualityReadsEveryWrittenFormatAlike)
                     first["quality"]["scaled_jacobian"]["min"].get<double>(), 1e-9)
             << i;
     }
+    // Against its own surface the mesh's volume is the surface's and nothing is said; against
+    // the surface in metres, the difference in units is.
+    const std::string own = ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl");
+    r = hexmap("quality " + (dir_ / "m.vtu").string() + " --surface " + own);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("same units"), std::string::npos) << r.err;
+    TriangleSurface metres = io::read_surface(own);
+    for (Vec3& p : metres.points)
+        p *= 0.001;
+    io::write_stl(dir_ / "metres.stl", metres);
+    r = hexmap("quality " + (dir_ / "m.vtu").string() + " --surface " + (dir_ / "metres.stl").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("m.vtu: the mesh's volume is"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("in the same units (mm)?"), std::string::npos) << r.err;
     const fs::path bad = dir_ / "tet.inp";
     std::ofstream(bad) << "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D4\n1, 1, 1, 1, 1\n";
     r = hexmap("quality " + bad.string());

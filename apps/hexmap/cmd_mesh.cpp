@@ -184,6 +184,15 @@ int run_quality(const QualityArgs& a, const Console& con)
         if (index) {
             fs_.push_back(surface_fidelity(m, *index));
             j["fidelity"] = fidelity_json(fs_.back());
+            // A mesh and a surface in different units (m against mm) differ in volume by a
+            // factor of 10^9: say so rather than print distances that mean nothing.
+            const double ratio = fs_.back().volume_ratio;
+            if (!(ratio > 0.5 && ratio < 2.0)) {
+                char r[32];
+                std::snprintf(r, sizeof r, "%.3g", ratio);
+                con(MessageKind::warning, p.string() + ": the mesh's volume is " + r + " times that of " +
+                                              a.surface.string() + ": are they the same bone, in the same units (mm)?");
+            }
         }
         out.push_back(j);
     }
