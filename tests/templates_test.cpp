@@ -241,6 +241,29 @@ TriangleSurface load_bone(const std::filesystem::path& p)
     return s;
 }
 
+// Which cubes fill a thin process depends on where the grid lies: on this L3 vertebra at 4 mm
+// the first grid's fit leaves blocks inverted, and a grid shifted by half a cube does not.
+TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
+{
+    HEXMAP_REQUIRE_SHARED(l3, "vertebra/spinetoolkit_verse561_L3.stl");
+    const TriangleSurface s = load_bone(l3);
+    VoxelOptions vo;
+    vo.block_size = 4;
+    vo.try_shifted_grids = false;
+    const VoxelBlocksResult first = make_voxel_blocks(s, vo);
+    ASSERT_GT(first.inverted_blocks, 0) << "the first grid fits without inverted blocks: this test needs another case";
+    EXPECT_EQ(first.attempts, 1);
+    vo.try_shifted_grids = true;
+    const VoxelBlocksResult r = make_voxel_blocks(s, vo);
+    EXPECT_EQ(r.inverted_blocks, 0);
+    EXPECT_GT(r.attempts, 1);
+    EXPECT_NE(r.grid_shift, Vec3::Zero());
+    EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), 0);
+    std::printf("L3 at 4 mm: %d inverted blocks on the first grid; %d grid(s) tried, shift (%.1f, %.1f, %.1f), %zu blocks, min SJ %.3f\n",
+                first.inverted_blocks, r.attempts, r.grid_shift.x(), r.grid_shift.y(), r.grid_shift.z(),
+                r.blocks.blocks.size(), r.min_scaled_jacobian);
+}
+
 // Femur population: one voxel template of a right femur onto other right femurs and onto a
 // mirrored left femur. Every mesh is valid and has the same nodes, elements and connectivity.
 TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)

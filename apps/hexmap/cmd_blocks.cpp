@@ -44,6 +44,12 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         detail = std::to_string(v.core_blocks) + " cubes (" + std::to_string(v.cells_inside) + " inside, " +
                  std::to_string(v.cells_added) + " added for a manifold boundary, " + std::to_string(v.cells_dropped) +
                  " in separate pieces left out) + " + std::to_string(v.pillow_blocks) + " pillow blocks";
+        if (v.attempts > 1) {
+            char shift[96];
+            std::snprintf(shift, sizeof shift, "; grid shifted by (%.1f, %.1f, %.1f) cube, %d grid(s) tried",
+                          v.grid_shift.x(), v.grid_shift.y(), v.grid_shift.z(), v.attempts);
+            detail += shift;
+        }
         blocks = std::move(v.blocks);
     } else {
         BlockStructure raw;

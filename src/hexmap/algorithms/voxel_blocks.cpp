@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 
 #include <tbb/parallel_for.h>
@@ -244,15 +245,12 @@ void round_off(BlockStructure& b, int iterations)
 
 } // namespace
 
-VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options,
-                                    const ProgressCallback& progress)
+namespace {
+
+/// One attempt: the grid shifted by `shift` (fractions of a cube along the principal axes).
+VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const SurfaceIndex& index, const VoxelOptions& options,
+                                     const Vec3& shift, const ProgressCallback& progress)
 {
-    if (surface.points.size() < 4 || surface.triangles.empty())
-        throw InvalidInput("a voxel template needs a surface");
-    if (options.block_size < 0 || options.element_size < 0 ||
-        !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5))
-        throw InvalidInput("voxel template: sizes must not be negative and the pillow thickness must be in (0, 0.5)");
-    const SurfaceIndex index(surface);
     const double h = options.block_size > 0 ? options.block_size : index.diagonal() / 20.0;
 
     // The grid lies in the principal frame, centred on the surface's box there.
@@ -267,7 +265,7 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     for (int a = 0; a < 3; ++a) {
         const double extent = box.max[a] - box.min[a];
         n[a] = static_cast<int>(std::ceil(extent / h)) + 2; // one empty cube either side
-        origin[a] = 0.5 * (box.min[a] + box.max[a]) - 0.5 * n[a] * h;
+        origin[a] = 0.5 * (box.min[a] + box.max[a]) - (0.5 * n[a] - shift[a]) * h;
     }
     const double max_cells = 4e6;
     if (static_cast<double>(n[0]) * n[1] * n[2] > max_cells)
@@ -351,7 +349,49 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     r.min_scaled_jacobian = min_scaled_jacobian(b.points, b.blocks);
     r.inverted_blocks = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
     r.blocks = std::move(b);
+    r.grid_shift = shift;
     return r;
+}
+
+} // namespace
+
+VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options,
+                                    const ProgressCallback& progress)
+{
+    if (surface.points.size() < 4 || surface.triangles.empty())
+        throw InvalidInput("a voxel template needs a surface");
+    if (options.block_size < 0 || options.element_size < 0 ||
+        !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5))
+        throw InvalidInput("voxel template: sizes must not be negative and the pillow thickness must be in (0, 0.5)");
+    const SurfaceIndex index(surface);
+    // Which cubes a bone's thin parts fill depends on where the grid lies; a fit that leaves
+    // blocks inverted is tried again on grids shifted by half a cube, and the best kept (fewest
+    // inverted blocks, then the highest minimum scaled Jacobian; the first of equals).
+    const std::vector<Vec3> shifts = options.try_shifted_grids
+                                         ? std::vector<Vec3>{Vec3(0, 0, 0), Vec3(0.5, 0, 0), Vec3(0, 0.5, 0),
+                                                             Vec3(0, 0, 0.5), Vec3(0.5, 0.5, 0.5)}
+                                         : std::vector<Vec3>{Vec3(0, 0, 0)};
+    VoxelBlocksResult best;
+    for (size_t i = 0; i < shifts.size(); ++i) {
+        if (i > 0) {
+            char text[128];
+            std::snprintf(text, sizeof text, "%d block(s) inverted after fitting; again on a grid shifted by (%.1f, %.1f, %.1f) cube",
+                          best.inverted_blocks, shifts[i].x(), shifts[i].y(), shifts[i].z());
+            report(progress, MessageKind::info, text);
+        }
+        VoxelBlocksResult r = build_voxel_blocks(surface, index, options, shifts[i], progress);
+        r.attempts = static_cast<int>(i) + 1;
+        const bool better = i == 0 || r.inverted_blocks < best.inverted_blocks ||
+                            (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian);
+        if (better) {
+            best = std::move(r);
+        } else {
+            best.attempts = static_cast<int>(i) + 1;
+        }
+        if (best.inverted_blocks == 0)
+            break;
+    }
+    return best;
 }
 
 } // namespace hexmap

@@ -18,6 +18,9 @@ struct VoxelOptions {
     bool pillow = true;      ///< add the layer of blocks under the surface (pillow_blocks)
     /// Pillow thickness as a fraction of the block size, (0, 0.5).
     double pillow_thickness = 0.3;
+    /// When the fit leaves blocks inverted, try again on the grid shifted by half a cube (along
+    /// each principal axis, then all three) and keep the best attempt.
+    bool try_shifted_grids = true;
 };
 
 /// Outcome of make_voxel_blocks.
@@ -30,6 +33,8 @@ struct VoxelBlocksResult {
     int pillow_blocks = 0;      ///< blocks of the pillow layer
     double min_scaled_jacobian = 0; ///< of the fitted blocks
     int inverted_blocks = 0;    ///< fitted blocks with scaled Jacobian <= 0 (should be none)
+    Vec3 grid_shift = Vec3::Zero(); ///< of the grid kept, in cubes along the principal axes
+    int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids)
 };
 
 /// Makes a template for `surface` (closed, outward, mm): the cubes of a grid in the surface's
