@@ -379,7 +379,15 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
                           best.inverted_blocks, shifts[i].x(), shifts[i].y(), shifts[i].z());
             report(progress, MessageKind::info, text);
         }
-        VoxelBlocksResult r = build_voxel_blocks(surface, index, options, shifts[i], progress);
+        VoxelBlocksResult r;
+        try {
+            r = build_voxel_blocks(surface, index, options, shifts[i], progress);
+        } catch (const InvalidInput&) {
+            if (i == 0)
+                throw;
+            best.attempts = static_cast<int>(i) + 1; // no cube inside on that grid: not a candidate
+            continue;
+        }
         r.attempts = static_cast<int>(i) + 1;
         const bool better = i == 0 || r.inverted_blocks < best.inverted_blocks ||
                             (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian);
