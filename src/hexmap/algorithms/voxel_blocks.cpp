@@ -264,8 +264,10 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
     Vec3 origin;
     for (int a = 0; a < 3; ++a) {
         const double extent = box.max[a] - box.min[a];
-        n[a] = static_cast<int>(std::ceil(extent / h)) + 2; // one empty cube either side
-        origin[a] = 0.5 * (box.min[a] + box.max[a]) - (0.5 * n[a] - shift[a]) * h;
+        const int unshifted = static_cast<int>(std::ceil(extent / h)) + 2; // one empty cube either side
+        const int extra = shift[a] != 0 ? 1 : 0; // a shifted grid keeps a whole empty cube either side
+        n[a] = unshifted + 2 * extra;
+        origin[a] = 0.5 * (box.min[a] + box.max[a]) - (0.5 * unshifted + extra - shift[a]) * h;
     }
     const double max_cells = 4e6;
     if (static_cast<double>(n[0]) * n[1] * n[2] > max_cells)

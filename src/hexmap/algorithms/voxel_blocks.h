@@ -41,7 +41,8 @@ struct VoxelBlocksResult {
 /// principal frame whose centres lie inside it, completed so that every grid vertex has a
 /// manifold neighbourhood and no cavity is enclosed, reduced to its largest face-connected
 /// piece; then fitted onto the surface (exterior vertices by displacement mapping, the rest by
-/// the thin-plate spline, poor blocks repaired), given a pillow layer and fitted again.
+/// the thin-plate spline, poor blocks repaired), given a pillow layer and fitted again. When
+/// the fit leaves blocks inverted, shifted grids are tried (VoxelOptions::try_shifted_grids).
 /// \throw InvalidInput for an empty surface or options out of range, or a block size so large
 /// that no cube lies inside.
 VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options = {},
