@@ -139,6 +139,17 @@ TEST(PillowNeedTest, SeedsForAPillowedCountHitTheCountWithTheLayer)
         plain.seeds = seeds_for_element_count(b, n);
         EXPECT_GT(element_count(pillow_blocks(plain).seeds), with_layer) << n;
     }
+    // 12 blocks and a layer of 32 over their 32 exterior faces: 44 elements at least, and the
+    // message counts the layer.
+    BlockStructure least = b;
+    least.seeds = seeds_for_pillowed_count(b, 44);
+    EXPECT_EQ(element_count(pillow_blocks(least).seeds), 44);
+    try {
+        (void)seeds_for_pillowed_count(b, 43);
+        ADD_FAILURE() << "43 elements accepted";
+    } catch (const InvalidInput& e) {
+        EXPECT_NE(std::string(e.what()).find("12 blocks and its pillow layer 32 more"), std::string::npos) << e.what();
+    }
 }
 
 TEST(HarmonicTest, SpreadsLinearlyAlongAChain)

@@ -183,11 +183,20 @@ PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle)
 std::vector<Seed> seeds_for_pillowed_count(const BlockStructure& blocks, long long elements, const PillowOptions& options)
 {
     BlockStructure b = blocks;
+    // The fewest elements there can be: one per block, the pillow layer's included.
+    b.seeds.assign(blocks.blocks.size(), Seed{2, 2, 2});
+    const long long least = element_count(pillow_blocks(b, options).seeds);
+    if (elements < least)
+        throw InvalidInput("asked for " + std::to_string(elements) + " elements, but the structure has " +
+                           std::to_string(blocks.blocks.size()) + " blocks and its pillow layer " +
+                           std::to_string(least - static_cast<long long>(blocks.blocks.size())) +
+                           " more (one element each at least)");
     std::vector<Seed> best;
     long long best_error = -1;
     double target = static_cast<double>(elements);
+    const auto blocks_count = static_cast<long long>(blocks.blocks.size());
     for (int step = 0; step < 3; ++step) {
-        b.seeds = seeds_for_element_count(b, std::max(1LL, std::llround(target)));
+        b.seeds = seeds_for_element_count(b, std::max(blocks_count, std::llround(target)));
         const long long count = element_count(pillow_blocks(b, options).seeds);
         const long long error = std::llabs(count - elements);
         if (best_error < 0 || error < best_error) {
