@@ -153,6 +153,43 @@ TEST_F(CliTest, QualityReadsEveryWrittenFormatAlike)
     EXPECT_NE(r.err.find("tet.inp: line 3: element type 'C3D4' is not an 8-node hexahedron"), std::string::npos) << r.err;
 }
 
+// --force replaces earlier results only once the new inputs have been read: a mistyped path
+// leaves them as they were, and writes no run-failed.json among them.
+TEST_F(CliTest, SlowRunWithAMistypedInputKeepsTheEarlierResults)
+{
+    const fs::path out = dir_ / "run";
+    Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) + " --no-figures --elements 2000");
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto bytes = [](const fs::path& p) {
+        std::ifstream in(p, std::ios::binary);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    const std::string mesh = bytes(out / "mesh.vtu");
+    ASSERT_FALSE(mesh.empty());
+    r = hexmap(run_args((dir_ / "no_such_bone.stl").string(), out) + " --no-figures --force");
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("no_such_bone.stl: cannot open"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("earlier results in"), std::string::npos) << r.err;
+    EXPECT_EQ(bytes(out / "mesh.vtu"), mesh);
+    for (const char* f : {"mesh.inp", "report.json", "report.md", "blocks.vtk"})
+        EXPECT_TRUE(fs::exists(out / f)) << f;
+    EXPECT_FALSE(fs::exists(out / "run-failed.json"));
+    // So does a file that cannot be read as a surface.
+    r = hexmap(run_args(truncated_stl().string(), out) + " --no-figures --force");
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_EQ(bytes(out / "mesh.vtu"), mesh);
+    // A failure after reading (a target in metres, refused by registration) clears them, so
+    // that nothing old looks like this run's.
+    TriangleSurface small = io::read_surface(ex("opensim_mobl_r_index_proximal.stl"));
+    for (Vec3& p : small.points)
+        p *= 0.001;
+    io::write_stl(dir_ / "metres.stl", small);
+    r = hexmap(run_args((dir_ / "metres.stl").string(), out) + " --no-figures --force");
+    EXPECT_EQ(r.code, 5) << r.err;
+    EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
+    EXPECT_TRUE(fs::exists(out / "run-failed.json"));
+}
+
 TEST_F(CliTest, RefusesToOverwriteWithoutForce)
 {
     const fs::path out = dir_ / "mapped.vtk";

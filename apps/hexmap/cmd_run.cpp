@@ -133,13 +133,46 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
 
 int run_run(const RunArgs& a, const Console& con)
 {
-    // Refuse to mix with an earlier result unless asked; with --force, clear it first so a
-    // failure cannot leave an old result looking like this run's. An earlier failure's
-    // run-failed.json is a record, not a result: it is replaced without asking.
+    // Refuse to mix with an earlier result unless asked. An earlier failure's run-failed.json
+    // is a record, not a result: it is replaced without asking.
+    bool earlier = false;
     for (const char* f : result_files)
-        if (fs::exists(a.outdir / f) && !a.force && std::string(f) != "run-failed.json")
-            throw IoError((a.outdir / f).string() + ": already exists (use --force to replace the results in " +
-                          a.outdir.string() + ")");
+        if (fs::exists(a.outdir / f) && std::string(f) != "run-failed.json") {
+            if (!a.force)
+                throw IoError((a.outdir / f).string() + ": already exists (use --force to replace the results in " +
+                              a.outdir.string() + ")");
+            earlier = true;
+        }
+
+    // The inputs are read before anything in the output directory is touched: a mistyped path
+    // does not cost the earlier results that --force would replace.
+    json report;
+    report["hexmap_version"] = hexmap::version;
+    report["units"] = "mm";
+    BlockStructure blocks;
+    TriangleSurface tsurf, target;
+    con(MessageKind::stage, "read");
+    int read_code = ok;
+    std::string read_error;
+    try {
+        blocks = load_blocks(a.templ, false, a.element_size, con, &report["template"]);
+        tsurf = load_surface(a.template_surface, con, &report["template_surface"]);
+        target = load_surface(a.target, con, &report["target"]);
+    } catch (const IoError& e) {
+        read_code = io_error;
+        read_error = e.what();
+    } catch (const InvalidInput& e) {
+        read_code = invalid_input;
+        read_error = e.what();
+    }
+    if (read_code != ok && earlier) {
+        std::cerr << "hexmap: run failed at read: " << read_error << " (nothing written; the earlier results in "
+                  << a.outdir.string() << " are left as they were)\n";
+        return read_code;
+    }
+
+    // With --force, the earlier result is cleared first, so that a failure cannot leave it
+    // looking like this run's.
     std::error_code ec;
     fs::create_directories(a.outdir, ec);
     if (ec || !fs::is_directory(a.outdir))
@@ -172,22 +205,9 @@ int run_run(const RunArgs& a, const Console& con)
                       << (a.outdir / "run-failed.json").string() << ")\n";
         return code;
     };
+    if (read_code != ok)
+        return fail(read_code, "read", read_error);
 
-    json report;
-    report["hexmap_version"] = hexmap::version;
-    report["units"] = "mm";
-    BlockStructure blocks;
-    TriangleSurface tsurf, target;
-    con(MessageKind::stage, "read");
-    try {
-        blocks = load_blocks(a.templ, false, a.element_size, con, &report["template"]);
-        tsurf = load_surface(a.template_surface, con, &report["template_surface"]);
-        target = load_surface(a.target, con, &report["target"]);
-    } catch (const IoError& e) {
-        return fail(io_error, "read", e.what());
-    } catch (const InvalidInput& e) {
-        return fail(invalid_input, "read", e.what());
-    }
     report["inputs"] = {{"template", {{"file", a.templ.string()}, {"checksum", checksum(a.templ)}}},
                         {"template_surface", {{"file", a.template_surface.string()}, {"checksum", checksum(a.template_surface)}}},
                         {"target", {{"file", a.target.string()}, {"checksum", checksum(a.target)}}}};
