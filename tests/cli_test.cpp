@@ -190,6 +190,22 @@ TEST_F(CliTest, SlowRunWithAMistypedInputKeepsTheEarlierResults)
     EXPECT_TRUE(fs::exists(out / "run-failed.json"));
 }
 
+// A template output that cannot be written is refused before any work is done.
+TEST_F(CliTest, BlocksAndMapRefuseAnUnwritableTemplateOutputFirst)
+{
+    const fs::path out = dir_ / "t.txt";
+    Outcome r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel -o " + out.string());
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("t.txt: unknown hex grid file extension '.txt' (expected .vtk or .vtu)"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("[read]"), std::string::npos) << "the bone was read first: " << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    r = hexmap(map_args(ex("opensim_mobl_r_index_proximal.stl")) + " -o " + out.string());
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("unknown hex grid file extension"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("[registration]"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
 TEST_F(CliTest, RefusesToOverwriteWithoutForce)
 {
     const fs::path out = dir_ / "mapped.vtk";

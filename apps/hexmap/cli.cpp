@@ -1,5 +1,7 @@
 #include "cli.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -49,6 +51,15 @@ void check_outputs(const std::vector<fs::path>& outputs, bool force)
             throw IoError(p.string() + ": cannot write: directory " + dir.string() + " does not exist");
         refuse_overwrite(p, force);
     }
+}
+
+void check_blocks_output(const fs::path& p)
+{
+    std::string ext = p.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (ext != ".vtk" && ext != ".vtu")
+        throw IoError(p.string() + ": unknown hex grid file extension '" + p.extension().string() +
+                      "' (expected .vtk or .vtu)");
 }
 
 std::string see_report(const fs::path& report)

@@ -99,6 +99,9 @@ void refuse_overwrite(const fs::path& p, bool force);
 /// Checks output paths before any work: distinct, in existing directories, not overwriting
 /// without `force` (empty paths are skipped). \throw IoError naming the path.
 void check_outputs(const std::vector<fs::path>& outputs, bool force);
+/// Checks, before any work, that a block structure can be written at `p` (.vtk or .vtu).
+/// \throw IoError naming the path.
+void check_blocks_output(const fs::path& p);
 /// "(see R)" when a report file is written, else a hint to ask for one.
 std::string see_report(const fs::path& report);
 /// The registration mode named by --mode ("rigid", "similarity" or "affine").

@@ -25,7 +25,8 @@ struct BlocksArgs {
 
 int run_blocks(const BlocksArgs& a, const Console& con)
 {
-    refuse_overwrite(a.output, a.force);
+    check_blocks_output(a.output);
+    check_outputs({a.output}, a.force);
     con(MessageKind::stage, "read");
     const TriangleSurface s = load_surface(a.surface, con, nullptr);
     con(MessageKind::stage, "blocks");

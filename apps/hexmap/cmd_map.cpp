@@ -30,6 +30,7 @@ json transform_json(const AffineTransform& t)
 
 int run_map(const MapArgs& a, const Console& con)
 {
+    check_blocks_output(a.output);
     check_outputs({a.output, a.report}, a.force);
     json report;
     report["hexmap_version"] = hexmap::version;
