@@ -206,6 +206,25 @@ TEST_F(CliTest, BlocksAndMapRefuseAnUnwritableTemplateOutputFirst)
     EXPECT_FALSE(fs::exists(out));
 }
 
+// blocks says how well a template covers its own bone, and warns when a voxel template leaves
+// part of it out: on this femur the default cubes (23 mm) cut off the femoral head.
+TEST_F(CliTest, BlocksWarnsWhenTheTemplateLeavesPartOfTheBoneOut)
+{
+    Outcome r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel -o " + (dir_ / "p.vtk").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("fit           surface to blocks mean"), std::string::npos) << r.out;
+    EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
+    HEXMAP_REQUIRE_SHARED(femur, "femur/sofa_femur_m.stl");
+    r = hexmap("blocks " + femur.string() + " --kind voxel -o " + (dir_ / "f.vtk").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("sofa_femur_m.stl uncovered: the bone is up to"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("a smaller --block-size"), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::exists(dir_ / "f.vtk"));
+    r = hexmap("blocks " + femur.string() + " --kind voxel --block-size 8 -o " + (dir_ / "f8.vtk").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
+}
+
 TEST_F(CliTest, RefusesToOverwriteWithoutForce)
 {
     const fs::path out = dir_ / "mapped.vtk";

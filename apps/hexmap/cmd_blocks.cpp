@@ -3,6 +3,7 @@
 
 #include "cli.h"
 #include "hexmap/algorithms/block_templates.h"
+#include "hexmap/algorithms/fidelity.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/seeding.h"
 #include "hexmap/algorithms/voxel_blocks.h"
@@ -11,6 +12,13 @@
 namespace hexmap::cli {
 
 namespace {
+
+std::string format_mm(double v)
+{
+    char b[32];
+    std::snprintf(b, sizeof b, "%.1f mm", v);
+    return b;
+}
 
 struct BlocksArgs {
     fs::path surface, output;
@@ -42,7 +50,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         VoxelBlocksResult v = make_voxel_blocks(s, o, con.callback());
         min_sj = v.min_scaled_jacobian;
         inverted = static_cast<size_t>(v.inverted_blocks);
-        detail = std::to_string(v.core_blocks) + " cubes (" + std::to_string(v.cells_inside) + " inside, " +
+        detail = format_mm(v.block_size) + " cubes, " + std::to_string(v.core_blocks) + " of them (" + std::to_string(v.cells_inside) + " inside, " +
                  std::to_string(v.cells_added) + " added for a manifold boundary, " + std::to_string(v.cells_dropped) +
                  " in separate pieces left out) + " + std::to_string(v.pillow_blocks) + " pillow blocks";
         if (v.attempts > 1) {
@@ -74,6 +82,17 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         throw CommandError(goal_missed, "the template has " + std::to_string(inverted) +
                                             " inverted block(s) after fitting it to its bone; try another " +
                                             (a.kind == "voxel" ? "--block-size" : "--slabs") + "; nothing written");
+    // How well the template covers its own bone. A voxel template's blocks follow the bone, so a
+    // part left out (a piece thinner than the cubes, cut off from the rest) shows as surface far
+    // from the blocks; box and O-grid blocks are coarse by design, and meshing projects onto
+    // the bone.
+    const SurfaceIndex index(s);
+    const SurfaceFidelity fit = surface_fidelity(HexMesh{blocks.points, blocks.blocks, {}}, index);
+    const double allowed = 0.05 * index.diagonal();
+    if (a.kind == "voxel" && fit.surface_to_mesh.max > allowed)
+        con(MessageKind::warning, "the template leaves part of " + a.surface.string() + " uncovered: the bone is up to " +
+                                      format_mm(fit.surface_to_mesh.max) + " from the blocks (5% of the bone's size is " +
+                                      format_mm(allowed) + "); a smaller --block-size follows thinner parts");
     con(MessageKind::stage, "write");
     io::write_blocks(a.output, blocks);
     if (!con.quiet) {
@@ -81,6 +100,8 @@ int run_blocks(const BlocksArgs& a, const Console& con)
                     blocks.blocks.size(), a.kind.c_str(), element_count(blocks.seeds), min_sj, inverted);
         if (!detail.empty())
             std::printf("              %s\n", detail.c_str());
+        std::printf("fit           surface to blocks mean %.3f mm, max %.2f mm; volume ratio blocks / bone %.3f\n",
+                    fit.surface_to_mesh.mean, fit.surface_to_mesh.max, fit.volume_ratio);
         std::printf("wrote         %s\n", a.output.string().c_str());
     }
     return ok;

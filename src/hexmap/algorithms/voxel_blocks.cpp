@@ -352,6 +352,7 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
     r.inverted_blocks = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
     r.blocks = std::move(b);
     r.grid_shift = shift;
+    r.block_size = h;
     return r;
 }
 

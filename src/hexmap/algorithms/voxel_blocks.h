@@ -33,6 +33,7 @@ struct VoxelBlocksResult {
     int pillow_blocks = 0;      ///< blocks of the pillow layer
     double min_scaled_jacobian = 0; ///< of the fitted blocks
     int inverted_blocks = 0;    ///< fitted blocks with scaled Jacobian <= 0 (should be none)
+    double block_size = 0;      ///< mm, the cubes' edge (VoxelOptions::block_size or its default)
     Vec3 grid_shift = Vec3::Zero(); ///< of the grid kept, in cubes along the principal axes
     int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids)
 };
