@@ -1,5 +1,6 @@
 // hexmap run: template + subject surface -> FE-ready mesh, report and pictures in one command;
 // hexmap figures: the pictures alone (run calls it under xvfb-run when there is no display).
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -133,6 +134,7 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
 
 int run_run(const RunArgs& a, const Console& con)
 {
+    const auto started = std::chrono::steady_clock::now();
     // Refuse to mix with an earlier result unless asked. An earlier failure's run-failed.json
     // is a record, not a result: it is replaced without asking.
     bool earlier = false;
@@ -361,8 +363,10 @@ int run_run(const RunArgs& a, const Console& con)
         double total = 0;
         for (const auto& t : r.timings)
             total += t.seconds;
-        std::printf("time %.2f s; results in %s/ (blocks.vtk mesh.vtu mesh.inp report.json report.md%s)\n", total,
-                    a.outdir.string().c_str(), a.no_figures ? "" : " figures/");
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        std::printf("time %.2f s from mapping to quality, %.2f s in all (reading, writing%s); results in %s/ "
+                    "(blocks.vtk mesh.vtu mesh.inp report.json report.md%s)\n",
+                    total, wall, a.no_figures ? "" : ", figures", a.outdir.string().c_str(), a.no_figures ? "" : " figures/");
     }
     if (verdict.empty()) {
         std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.3f, boundary on the surface, mesh covers the bone)\n",
