@@ -103,7 +103,10 @@ void title(vtkRenderer* ren, const std::string& text)
     t->SetInput(text.c_str());
     t->GetTextProperty()->SetFontSize(22);
     t->GetTextProperty()->SetColor(0.1, 0.1, 0.1);
-    t->SetDisplayPosition(20, 20);
+    // At the top left, clear of the bone, which the camera centres.
+    t->GetTextProperty()->SetVerticalJustificationToTop();
+    t->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+    t->GetPositionCoordinate()->SetValue(0.02, 0.97);
     ren->AddActor2D(t);
 }
 
@@ -112,8 +115,7 @@ void frame(vtkRenderer* ren)
     ren->ResetCamera();
     ren->GetActiveCamera()->Elevation(20);
     ren->GetActiveCamera()->Azimuth(30);
-    ren->ResetCamera();
-    ren->GetActiveCamera()->Zoom(1.2);
+    ren->ResetCamera(); // the whole bone in view: its bounding sphere fills the picture's height
 }
 
 } // namespace
@@ -299,9 +301,14 @@ void render_histograms(const std::filesystem::path& png, const std::vector<std::
         label(buf, x0 + (x1 - x0) * (v + 1) / 2 - 12, y0 - 30, 18, black);
     }
     label("scaled Jacobian", (x0 + x1) / 2 - 70, y0 - 62, 20, black);
-    label("elements (tallest bar: " + std::to_string(peak) + ")", 10, y1 + 10, 18, black);
+    label("elements", 10, y1 + 14, 18, black);
+    for (int i = 0; i <= 4; ++i) { // counts along the vertical axis
+        const size_t v = peak * static_cast<size_t>(i) / 4;
+        label(std::to_string(v), 10, y0 + (y1 - y0) * static_cast<double>(v) / static_cast<double>(peak) - 8, 16, black);
+    }
+    // The legend over the left of the plot, where scaled Jacobians (below -0.5) are rarest.
     for (size_t k = 0; k < nh; ++k)
-        label(names[k], x1 - 260, y1 - 30 - 28.0 * static_cast<double>(k), 22, colours[k % 3]);
+        label(names[k], x0 + 30, y1 - 30 - 28.0 * static_cast<double>(k), 22, colours[k % 3]);
     label("scaled Jacobian histogram", (x0 + x1) / 2 - 130, options.height - 40.0, 24, black);
     auto w = window_for(ren, options);
     write_png(png, w);
