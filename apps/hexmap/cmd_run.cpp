@@ -396,9 +396,15 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_option("--mode", a->mode, "registration transform")
         ->check(CLI::IsMember({"rigid", "similarity", "affine"}))
         ->capture_default_str();
-    c->add_option("--target-min-sj", a->target_min_sj, "what improvement aims at")->capture_default_str();
+    c->add_option("--target-min-sj", a->target_min_sj,
+                  "minimum scaled Jacobian that improvement aims at (it works on the elements below it)")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
     add_improve_rounds(c, a->improve_rounds);
-    c->add_option("--goal-min-sj", a->goal_min_sj, "the verdict's goal for the minimum scaled Jacobian")->capture_default_str();
+    c->add_option("--goal-min-sj", a->goal_min_sj,
+                  "minimum scaled Jacobian the verdict asks for (below it: goal missed; rounds of improvement go on)")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
     c->add_option("--mirror-target", a->mirror,
                   "mirror the target across this axis before mapping (a right-side template onto a left bone); "
                   "the results are mirrored back")

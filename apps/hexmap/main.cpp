@@ -23,7 +23,10 @@ int main(int argc, char** argv)
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e) == 0 ? ok : usage_error;
+        if (e.get_exit_code() == 0) // --help
+            return app.exit(e) == 0 ? ok : usage_error;
+        std::cerr << "hexmap: error: " << e.what() << "\nRun with --help for more information.\n";
+        return usage_error;
     }
     try {
         for (const Command& c : commands)
