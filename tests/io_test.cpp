@@ -367,6 +367,11 @@ TEST_F(IoTest, StlTruncatedBinarySaysHowMany)
     b.resize(b.size() - 60);
     expect_io_error([&] { hexmap::io::parse_surface(b, "stl", "x.stl"); },
                     {"x.stl: truncated binary STL: header says 12 triangles, file holds 10"});
+    // A text file that is no ASCII STL is called text, not a binary STL of millions of triangles.
+    const std::string text = "This is a note, not a bone. It has more than eighty-four characters in it, "
+                             "so it could be read as a binary STL header.\n";
+    expect_io_error([&] { hexmap::io::parse_surface(text, "stl", "note.stl"); },
+                    {"note.stl: not an STL file: it reads as text, but an ASCII STL starts with 'solid'"});
 }
 
 TEST_F(IoTest, StlNonFiniteAndEmpty)

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <unordered_map>
@@ -136,9 +137,18 @@ TriangleSurface parse_stl(std::string_view bytes, const std::string& name)
                        " bytes, too short for binary STL and no 'solid' keyword");
     const auto n = load<std::uint32_t>(bytes.data() + 80, false);
     const std::uint64_t expected = 84 + 50 * static_cast<std::uint64_t>(n);
-    if (expected > bytes.size())
+    if (expected > bytes.size()) {
+        // A text file that is not an ASCII STL has letters where a binary STL keeps its
+        // triangle count: say so rather than report a nonsense count.
+        const bool text = std::all_of(bytes.begin() + 80, bytes.begin() + 84, [](char c) {
+            const auto u = static_cast<unsigned char>(c);
+            return (u >= 0x20 && u < 0x7f) || u == '\t' || u == '\n' || u == '\r';
+        });
+        if (text)
+            fail(name, "not an STL file: it reads as text, but an ASCII STL starts with 'solid'");
         fail(name, "truncated binary STL: header says " + std::to_string(n) + " triangles, file holds " +
                        std::to_string((bytes.size() - 84) / 50));
+    }
     // Some exporters pad binary STL files; the header's count is authoritative.
     return parse_binary_stl(bytes, name, n);
 }
