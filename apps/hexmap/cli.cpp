@@ -1,7 +1,5 @@
 #include "cli.h"
 
-#include <algorithm>
-#include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -55,9 +53,7 @@ void check_outputs(const std::vector<fs::path>& outputs, bool force)
 
 void check_blocks_output(const fs::path& p)
 {
-    std::string ext = p.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext != ".vtk" && ext != ".vtu")
+    if (!io::is_hex_grid_format(p))
         throw IoError(p.string() + ": unknown hex grid file extension '" + p.extension().string() +
                       "' (expected .vtk or .vtu)");
 }

@@ -391,14 +391,10 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
             best.attempts = static_cast<int>(i) + 1; // no cube inside on that grid: not a candidate
             continue;
         }
-        r.attempts = static_cast<int>(i) + 1;
-        const bool better = i == 0 || r.inverted_blocks < best.inverted_blocks ||
-                            (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian);
-        if (better) {
+        if (i == 0 || r.inverted_blocks < best.inverted_blocks ||
+            (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
             best = std::move(r);
-        } else {
-            best.attempts = static_cast<int>(i) + 1;
-        }
+        best.attempts = static_cast<int>(i) + 1;
         if (best.inverted_blocks == 0)
             break;
     }

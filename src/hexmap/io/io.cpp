@@ -469,11 +469,17 @@ BlockStructure read_blocks(const std::filesystem::path& path)
     return b;
 }
 
+bool is_hex_grid_format(const std::filesystem::path& path)
+{
+    const std::string ext = extension_of(path);
+    return ext == "vtk" || ext == "vtu";
+}
+
 void write_hex_grid(const std::filesystem::path& path, const HexGrid& grid)
 {
     const std::string name = path.string();
     const std::string ext = extension_of(path);
-    if (ext != "vtk" && ext != "vtu")
+    if (!is_hex_grid_format(path))
         detail::fail(name, "unknown hex grid file extension " + detail::shown(path.extension().string()) +
                                " (expected .vtk or .vtu)");
     detail::validate_grid_for_writing(grid, name);

@@ -72,4 +72,7 @@ void write_hex_grid(const std::filesystem::path& path, const HexGrid& grid);
 /// Writes a building-block structure with its `Mesh_Seed` (when `blocks.seeds` is not empty).
 void write_blocks(const std::filesystem::path& path, const BlockStructure& blocks);
 
+/// True when write_hex_grid (and write_blocks) know the extension of `path`.
+bool is_hex_grid_format(const std::filesystem::path& path);
+
 } // namespace hexmap::io
