@@ -151,6 +151,75 @@ TEST(ImprovementTest, GapClosingPutsANodeBackOnACutCorner)
     EXPECT_GE(r.min_sj_after, r.min_sj_input);
 }
 
+// A cube whose top face is a pyramid with its apex 2 mm above the face's centre node: moving
+// that node all the way up would leave its elements below the quality gap closing keeps, so
+// it goes part of the way, and the apex comes nearer the mesh.
+TEST(ImprovementTest, GapClosingGoesPartOfTheWayWhenAllTheWayIsTooFar)
+{
+    TriangleSurface s = cube_surface();
+    const Vec3 apex(2, 2, 6);
+    std::vector<Tri> kept;
+    std::vector<int> rim;
+    for (const Tri& t : s.triangles) {
+        const bool top = s.points[t[0]].z() > 3.999 && s.points[t[1]].z() > 3.999 && s.points[t[2]].z() > 3.999;
+        if (!top)
+            kept.push_back(t);
+    }
+    s.triangles = kept;
+    const int a = static_cast<int>(s.points.size());
+    s.points.push_back(apex);
+    auto corner = [&](double x, double y) {
+        for (int i = 0; i < a; ++i)
+            if ((s.points[i] - Vec3(x, y, 4)).norm() < 1e-12)
+                return i;
+        return -1;
+    };
+    const int c[4] = {corner(0, 0), corner(4, 0), corner(4, 4), corner(0, 4)};
+    for (int k = 0; k < 4; ++k)
+        s.triangles.push_back({c[k], c[(k + 1) % 4], a});
+    const SurfaceIndex idx(s);
+    HexMesh m = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
+    int centre = -1;
+    for (int v = 0; v < static_cast<int>(m.points.size()); ++v)
+        if ((m.points[v] - Vec3(2, 2, 4)).norm() < 1e-12)
+            centre = v;
+    ASSERT_GE(centre, 0);
+    // An interior node pushed off its place, so that the mesh starts below the gap closing's
+    // quality and is not given back for being worse than it came.
+    for (Vec3& p : m.points)
+        if ((p - Vec3(1, 1, 1)).norm() < 1e-12)
+            p = Vec3(1.7, 1.7, 1.7);
+    ASSERT_LT(min_sj(m), ImproveOptions{}.gap_min_sj);
+    // All the way up is too far.
+    HexMesh up = m;
+    up.points[centre] = apex;
+    double worst_up = 1;
+    for (const Hex& h : up.elements)
+        worst_up = std::min(worst_up, hex_scaled_jacobian(hex::corners_of(up.points, h)));
+    ImproveOptions o;
+    ASSERT_LT(worst_up, o.gap_min_sj);
+    auto apex_to_mesh = [&](const HexMesh& x) {
+        return SurfaceIndex(exterior_surface(x.points, t)).closest_point(apex).distance;
+    };
+    ASSERT_NEAR(apex_to_mesh(m), 2.0, 1e-12);
+    o.project_boundary = false;
+    o.coverage_passes = 0;
+    o.target_min_sj = 0.05;
+    o.gap_distance = 0.5;
+    const ImproveResult r = improve_mesh(m, idx, {}, o);
+    EXPECT_GE(r.gap_moves, 1);
+    EXPECT_LT(apex_to_mesh(m), 1.5);
+    for (const Hex& h : m.elements)
+        if (std::find(h.begin(), h.end(), centre) != h.end()) {
+            EXPECT_GE(hex_scaled_jacobian(hex::corners_of(m.points, h)), o.gap_min_sj);
+        }
+    EXPECT_GE(r.min_sj_after, r.min_sj_input);
+    EXPECT_LT(idx.closest_point(m.points[centre]).distance, 1e-9);
+    o.gap_min_sj = 1.0;
+    EXPECT_THROW(improve_mesh(m, idx, {}, o), hexmap::InvalidInput);
+}
+
 TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
 {
     const TriangleSurface e = test::make_ellipsoid(6, 5, 4, 32, 64);

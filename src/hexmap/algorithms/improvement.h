@@ -11,24 +11,27 @@
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 
-namespace hexmap {
+namespace hexmap
+{
 
 /// Options of improve_mesh.
 struct ImproveOptions {
-    double target_min_sj = 0.5; ///< goal for the minimum scaled Jacobian, [0, 1)
-    int max_sweeps = 300;       ///< passes over the vertices of elements below the goal
+    double target_min_sj = 0.5;   ///< goal for the minimum scaled Jacobian, [0, 1)
+    int max_sweeps = 300;         ///< passes over the vertices of elements below the goal
     bool project_boundary = true; ///< first move boundary nodes onto the surface (closest point)
     /// Passes of surface coverage relaxation: each boundary node moves (on the surface) halfway
     /// to the area centroid of the surface points nearer to it than to any other boundary node
     /// (a Lloyd step on the surface), so parts of the bone that no node reached pull nodes in.
     int coverage_passes = 8;
     /// Gap closing, after coverage relaxation: each surface vertex farther than this (mm) from
-    /// the mesh boundary pulls one of its nearest boundary nodes onto itself, when the elements
-    /// around that node stay valid and at least as good as the smaller of their worst before and
-    /// 0.3; after optimisation once more, those nodes then staying where they are. This brings
-    /// nodes onto sharp rims and into pits that relaxation leaves short. 0: off.
+    /// the mesh boundary pulls one of its nearest boundary nodes onto itself, or else as far
+    /// towards it on the surface (3/4, 1/2, 1/4 of the way) as keeps every element around that
+    /// node at a scaled Jacobian of at least `gap_min_sj`; after optimisation once more, those
+    /// nodes then staying where they are. This brings nodes onto sharp rims and into pits that
+    /// relaxation leaves short. 0: off.
     double gap_distance = 0.5;
-    int gap_passes = 3; ///< passes of gap closing (each rebuilds the mesh boundary)
+    double gap_min_sj = 0.35; ///< see `gap_distance`, (0, 1)
+    int gap_passes = 6;       ///< passes of gap closing (each rebuilds the mesh boundary)
     /// When elements are still inverted after a round (all of the above), or the minimum scaled
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
     /// most this many times: the boundary spread afresh and the optimiser's patience reset often
@@ -42,8 +45,8 @@ struct ImproveOptions {
 
 /// Outcome of improve_mesh.
 struct ImproveResult {
-    double min_sj_input = 0;   ///< as given
-    double min_sj_before = 0;  ///< after putting the boundary on the surface
+    double min_sj_input = 0;  ///< as given
+    double min_sj_before = 0; ///< after putting the boundary on the surface
     double min_sj_after = 0;
     int inverted_input = 0;
     int inverted_after = 0;
