@@ -9,11 +9,9 @@
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/core/errors.h"
 
-namespace hexmap
-{
+namespace hexmap {
 
-namespace
-{
+namespace {
 
 void min_and_inverted(const HexMesh& m, double& min_sj, int& inverted)
 {
@@ -36,14 +34,13 @@ double worst_around(const HexMesh& m, const std::vector<int>& elements)
 
 /// One pass of gap closing (see ImproveOptions::gap_distance); returns the nodes moved.
 std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vector<int>& boundary,
-                            const std::vector<std::vector<int>>& incident, const SurfaceIndex& surface,
-                            double gap, double min_sj)
+                            const std::vector<std::vector<int>>& incident, const SurfaceIndex& surface, double gap,
+                            double min_sj)
 {
     const SurfaceIndex mesh_boundary(exterior_surface(m.points, topo));
     const std::vector<Vec3>& sp = surface.surface().points;
     std::vector<double> dist(sp.size());
-    tbb::parallel_for(size_t(0), sp.size(),
-                      [&](size_t i) { dist[i] = mesh_boundary.closest_point(sp[i]).distance; });
+    tbb::parallel_for(size_t(0), sp.size(), [&](size_t i) { dist[i] = mesh_boundary.closest_point(sp[i]).distance; });
     std::vector<std::pair<double, int>> far;
     for (size_t i = 0; i < sp.size(); ++i)
         if (dist[i] > gap)
@@ -73,8 +70,7 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
             bool done = false;
             for (const double t : {1.0, 0.75, 0.5, 0.25}) {
                 m.points[node] = t == 1.0 ? sp[i] : surface.closest_point(x0 + t * (sp[i] - x0)).point;
-                const double w1 = worst_around(m, incident[node]);
-                if (w1 >= min_sj) {
+                if (worst_around(m, incident[node]) >= min_sj) {
                     done = true;
                     break;
                 }
@@ -92,18 +88,16 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
 
 } // namespace
 
-namespace
-{
+namespace {
 
 /// One round: boundary onto the surface, coverage relaxation, gap closing, optimisation, gap
 /// closing again with a second optimisation.
-ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface,
-                            const std::vector<char>& surface_nodes, const ImproveOptions& options,
-                            const ProgressCallback& progress)
+ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
+                            const ImproveOptions& options, const ProgressCallback& progress)
 {
     if (!surface_nodes.empty() && surface_nodes.size() != mesh.points.size())
-        throw InvalidInput("improvement: " + std::to_string(surface_nodes.size()) +
-                           " surface-node flags for " + std::to_string(mesh.points.size()) + " nodes");
+        throw InvalidInput("improvement: " + std::to_string(surface_nodes.size()) + " surface-node flags for " +
+                           std::to_string(mesh.points.size()) + " nodes");
     ImproveResult r;
     min_and_inverted(mesh, r.min_sj_input, r.inverted_input);
     const std::vector<Vec3> input = mesh.points;
@@ -156,8 +150,8 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface,
         std::vector<int> moved;
         if (options.gap_distance > 0 && !boundary.empty())
             for (int pass = 0; pass < options.gap_passes; ++pass) {
-                const std::vector<int> n = close_gaps(mesh, topo, boundary, incident, surface,
-                                                      options.gap_distance, options.gap_min_sj);
+                const std::vector<int> n = close_gaps(mesh, topo, boundary, incident, surface, options.gap_distance,
+                                                              options.gap_min_sj);
                 moved.insert(moved.end(), n.begin(), n.end());
                 if (n.empty())
                     break;
@@ -183,16 +177,14 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface,
         std::vector<VertexRole> roles2 = roles;
         for (int v : pinned)
             roles2[v] = VertexRole::fixed;
-        const HexOptimizationResult second =
-            optimize_hexes(mesh.points, mesh.elements, roles2, &surface, o, progress);
+        const HexOptimizationResult second = optimize_hexes(mesh.points, mesh.elements, roles2, &surface, o, progress);
         r.optimization.sweeps += second.sweeps;
         r.optimization.moves += second.moves;
         r.optimization.min_quality_after = second.min_quality_after;
         r.optimization.inverted_after = second.inverted_after;
         r.optimization.target_reached = second.target_reached;
     }
-    report(progress, MessageKind::info,
-           "gap closing: " + std::to_string(r.gap_moves) + " boundary node move(s)");
+    report(progress, MessageKind::info, "gap closing: " + std::to_string(r.gap_moves) + " boundary node move(s)");
     min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
     if (r.min_sj_after < r.min_sj_input) {
         mesh.points = input;
@@ -224,8 +216,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         throw InvalidInput("improvement: restart_below_sj must be in [0, 1), got " +
                            std::to_string(options.restart_below_sj));
     if (!(options.gap_min_sj > 0 && options.gap_min_sj < 1))
-        throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " +
-                           std::to_string(options.gap_min_sj));
+        throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " + std::to_string(options.gap_min_sj));
     ImproveResult r = improve_round(mesh, surface, surface_nodes, options, progress);
     // Each round starts by putting the boundary back on the surface and spreading it, which
     // can undo some of what the round before reached: the best round is kept (fewest inverted

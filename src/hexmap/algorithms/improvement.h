@@ -11,13 +11,12 @@
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 
-namespace hexmap
-{
+namespace hexmap {
 
 /// Options of improve_mesh.
 struct ImproveOptions {
-    double target_min_sj = 0.5;   ///< goal for the minimum scaled Jacobian, [0, 1)
-    int max_sweeps = 300;         ///< passes over the vertices of elements below the goal
+    double target_min_sj = 0.5; ///< goal for the minimum scaled Jacobian, [0, 1)
+    int max_sweeps = 300;       ///< passes over the vertices of elements below the goal
     bool project_boundary = true; ///< first move boundary nodes onto the surface (closest point)
     /// Passes of surface coverage relaxation: each boundary node moves (on the surface) halfway
     /// to the area centroid of the surface points nearer to it than to any other boundary node
@@ -45,8 +44,8 @@ struct ImproveOptions {
 
 /// Outcome of improve_mesh.
 struct ImproveResult {
-    double min_sj_input = 0;  ///< as given
-    double min_sj_before = 0; ///< after putting the boundary on the surface
+    double min_sj_input = 0;   ///< as given
+    double min_sj_before = 0;  ///< after putting the boundary on the surface
     double min_sj_after = 0;
     int inverted_input = 0;
     int inverted_after = 0;
