@@ -146,6 +146,9 @@ TEST_F(CliTest, QualityReadsEveryWrittenFormatAlike)
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.err.find("m.vtu: the mesh's volume is"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("in the same units (mm)?"), std::string::npos) << r.err;
+    // Reading it already says that its size is unlike a bone's in mm.
+    EXPECT_NE(r.err.find("metres.stl: the surface is 0.0"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("(is this surface in metres?)"), std::string::npos) << r.err;
     const fs::path bad = dir_ / "tet.inp";
     std::ofstream(bad) << "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D4\n1, 1, 1, 1, 1\n";
     r = hexmap("quality " + bad.string());

@@ -99,14 +99,24 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
                   return hex_scaled_jacobian(hex::corners_of(more.points, h)) <= 0;
               })));
     EXPECT_LE(r2.rounds, 7);
-    // Asked to go on while the minimum is below a level this budget cannot reach, every round
-    // is used; the result is still the best of them.
+    // Asked to go on while the minimum is below a level this budget cannot reach, rounds go on
+    // past validity until one gains nothing; the result is still the best of them.
     o.restart_below_sj = 0.99;
     HexMesh all = tangled;
     const ImproveResult r3 = improve_mesh(all, idx, {}, o);
-    EXPECT_EQ(r3.rounds, 7);
+    EXPECT_GT(r3.rounds, r2.rounds);
     EXPECT_LE(r3.inverted_after, r2.inverted_after);
+    EXPECT_GE(r3.min_sj_after, r2.min_sj_after);
     EXPECT_LT(r3.min_sj_after, 0.99);
+    // The round that gained nothing would only have been repeated: more rounds allowed change
+    // nothing.
+    ASSERT_LT(r3.rounds, 7);
+    o.restarts = 9;
+    HexMesh longer = tangled;
+    const ImproveResult r4 = improve_mesh(longer, idx, {}, o);
+    EXPECT_EQ(r4.rounds, r3.rounds);
+    EXPECT_EQ(longer.points, all.points);
+    o.restarts = 6;
     o.restart_below_sj = 1.0;
     HexMesh bad_option = tangled;
     EXPECT_THROW(improve_mesh(bad_option, idx, {}, o), hexmap::InvalidInput);

@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -94,12 +95,24 @@ void write_json(const fs::path& p, const json& j)
     });
 }
 
+std::string format_mm(double v)
+{
+    char b[32];
+    std::snprintf(b, sizeof b, std::abs(v) >= 1.0 || v == 0.0 ? "%.1f mm" : "%.3g mm", v);
+    return b;
+}
+
 TriangleSurface load_surface(const fs::path& p, const Console& con, json* report)
 {
     TriangleSurface s = io::read_surface(p);
     const auto check = prepare_surface(s, p.string());
     for (const auto& w : check.warnings)
         con(MessageKind::warning, w);
+    // Bones are millimetres to decimetres across; far outside that, the units are likely wrong.
+    if (check.diagonal < 2.0 || check.diagonal > 3000.0)
+        con(MessageKind::warning, p.string() + ": the surface is " + format_mm(check.diagonal) +
+                                      " across; hexmap reads lengths in mm (is this surface in " +
+                                      (check.diagonal < 2.0 ? "metres" : "micrometres") + "?)");
     if (report)
         *report = {{"file", p.string()},
                    {"points", s.points.size()},
@@ -122,6 +135,11 @@ BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size,
     const auto check = check_blocks(b, p.string(), o);
     for (const auto& w : check.warnings)
         con(MessageKind::warning, w);
+    if (!check.inverted_blocks.empty())
+        con(MessageKind::warning, p.string() + ": " + std::to_string(check.inverted_blocks.size()) + " of " +
+                                      std::to_string(b.blocks.size()) +
+                                      " blocks are inverted (worst scaled Jacobian " +
+                                      std::to_string(check.min_scaled_jacobian) + "); their elements start inverted");
     bool seeds_computed = false;
     if (b.seeds.empty()) {
         const double size = element_size > 0 ? element_size : bounding_box(b.points).diagonal() / 40.0;

@@ -89,7 +89,7 @@ inline void add_improve_rounds(CLI::App* c, int& rounds)
     c->add_option("--improve-rounds", rounds,
                   "rounds of improvement at most; a round after the first starts from the best mesh so far "
                   "and runs only while elements are still inverted (in `run`, also while the minimum scaled "
-                  "Jacobian is below --goal-min-sj)")
+                  "Jacobian is below --goal-min-sj); a round that gains nothing ends them")
         ->check(CLI::Range(1, 10))
         ->capture_default_str();
 }
@@ -104,6 +104,8 @@ void check_outputs(const std::vector<fs::path>& outputs, bool force);
 void check_blocks_output(const fs::path& p);
 /// "(see R)" when a report file is written, else a hint to ask for one.
 std::string see_report(const fs::path& report);
+/// A length for messages: one decimal ("8.0 mm"), more significant digits below 1 mm.
+std::string format_mm(double v);
 /// The registration mode named by --mode ("rigid", "similarity" or "affine").
 RegistrationMode registration_mode(const std::string& name);
 /// Refuses a registration whose scale says the units differ, warns about a poor fit.

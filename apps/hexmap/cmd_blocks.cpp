@@ -13,13 +13,6 @@ namespace hexmap::cli {
 
 namespace {
 
-std::string format_mm(double v)
-{
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1f mm", v);
-    return b;
-}
-
 struct BlocksArgs {
     fs::path surface, output;
     std::string kind = "ogrid";
@@ -78,6 +71,10 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         inverted = r.inverted_blocks.size();
         blocks = std::move(r.blocks);
     }
+    if (inverted > 0 && a.allow_inverted)
+        con(MessageKind::warning, "writing a template with " + std::to_string(inverted) +
+                                      " inverted block(s) (--allow-inverted); meshes from it start with inverted "
+                                      "elements there");
     if (inverted > 0 && !a.allow_inverted)
         throw CommandError(goal_missed, "the template has " + std::to_string(inverted) +
                                             " inverted block(s) after fitting it to its bone; try another " +

@@ -69,7 +69,15 @@ int run_figures(const FiguresArgs& a, const Console& con)
         throw IoError(a.report.string() + ": not JSON: " + e.what());
     }
     fs::create_directories(a.output);
-    render::render_blocks_on_surface(a.output / "a_blocks_on_target.png", target, blocks);
+    try {
+        render::render_blocks_on_surface(a.output / "a_blocks_on_target.png", target, blocks);
+    } catch (const IoError& e) {
+        // `run` starts itself under xvfb-run when there is no display; this command is the one
+        // it starts, so it says how.
+        if (std::string(e.what()).find("no display") == std::string::npos)
+            throw;
+        throw IoError("no display to render on; run this command under xvfb-run (xvfb-run -a hexmap figures ...)");
+    }
     render::render_mesh_quality(a.output / "b_mesh_scaled_jacobian.png", mesh);
     std::vector<std::string> names;
     std::vector<std::vector<std::size_t>> hist;
@@ -79,6 +87,10 @@ int run_figures(const FiguresArgs& a, const Console& con)
             hist.push_back(rep[key]["scaled_jacobian"]["histogram"].get<std::vector<std::size_t>>());
         }
     render::render_histograms(a.output / "c_scaled_jacobian_histogram.png", names, hist);
+    if (!con.quiet)
+        std::printf("wrote         %s/ (a_blocks_on_target.png b_mesh_scaled_jacobian.png "
+                    "c_scaled_jacobian_histogram.png)\n",
+                    a.output.string().c_str());
     return ok;
 }
 
@@ -205,6 +217,10 @@ int run_run(const RunArgs& a, const Console& con)
         else
             std::cerr << "hexmap: run failed at " << stage << ": " << why << " (" << kept << "; details in "
                       << (a.outdir / "run-failed.json").string() << ")\n";
+        // A right-side template on a left bone maps as a reflection would have to: badly.
+        if ((stage == "mapping" || stage == "improvement") && a.mirror.empty())
+            std::cerr << "hexmap: if the target is the other side's bone (a left one for a right template), "
+                         "mirror it with --mirror-target AXIS (the axis across the body, often x)\n";
         return code;
     };
     if (read_code != ok)
@@ -369,7 +385,7 @@ int run_run(const RunArgs& a, const Console& con)
                     total, wall, a.no_figures ? "" : ", figures", a.outdir.string().c_str(), a.no_figures ? "" : " figures/");
     }
     if (verdict.empty()) {
-        std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.3f, boundary on the surface, mesh covers the bone)\n",
+        std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.4f, boundary on the surface, mesh covers the bone)\n",
                     r.quality_improved.min_scaled_jacobian);
     } else {
         std::printf("verdict: valid mesh (no inverted element), but goals missed:\n");

@@ -244,7 +244,12 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             best = mesh.points;
             best_r = again;
         } else {
-            mesh.points = best; // the next round starts from the best so far
+            // The next round would start from the same best mesh and, being deterministic,
+            // repeat this one: stop.
+            mesh.points = best;
+            report(progress, MessageKind::info,
+                   "improvement: round " + std::to_string(k + 2) + " gained nothing; no further rounds");
+            break;
         }
     }
     if (r.rounds > 1) {

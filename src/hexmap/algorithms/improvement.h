@@ -35,7 +35,8 @@ struct ImproveOptions {
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
     /// most this many times: the boundary spread afresh and the optimiser's patience reset often
     /// untangle what a round left. The best round is returned (fewest inverted elements, then
-    /// the highest minimum). >= 0.
+    /// the highest minimum). A round that gains nothing ends the rounds, since the next would
+    /// start from the same mesh and repeat it. >= 0.
     int restarts = 3;
     /// Rounds go on (see `restarts`) while the minimum scaled Jacobian is below this, [0, 1);
     /// 0: only while elements are inverted.

@@ -376,12 +376,6 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
                                          : std::vector<Vec3>{Vec3(0, 0, 0)};
     VoxelBlocksResult best;
     for (size_t i = 0; i < shifts.size(); ++i) {
-        if (i > 0) {
-            char text[128];
-            std::snprintf(text, sizeof text, "%d block(s) inverted after fitting; again on a grid shifted by (%.1f, %.1f, %.1f) cube",
-                          best.inverted_blocks, shifts[i].x(), shifts[i].y(), shifts[i].z());
-            report(progress, MessageKind::info, text);
-        }
         VoxelBlocksResult r;
         try {
             r = build_voxel_blocks(surface, index, options, shifts[i], progress);
@@ -390,6 +384,14 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
                 throw;
             best.attempts = static_cast<int>(i) + 1; // no cube inside on that grid: not a candidate
             continue;
+        }
+        if (r.inverted_blocks > 0 && i + 1 < shifts.size()) {
+            char text[160];
+            std::snprintf(text, sizeof text,
+                          "grid shifted by (%.1f, %.1f, %.1f) cube: %d block(s) inverted after fitting; trying "
+                          "another",
+                          shifts[i].x(), shifts[i].y(), shifts[i].z(), r.inverted_blocks);
+            report(progress, MessageKind::info, text);
         }
         if (i == 0 || r.inverted_blocks < best.inverted_blocks ||
             (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
