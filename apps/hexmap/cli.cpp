@@ -197,6 +197,8 @@ json fidelity_json(const SurfaceFidelity& f)
     };
     return {{"mesh_to_surface", d(f.mesh_to_surface)},
             {"surface_to_mesh", d(f.surface_to_mesh)},
+            {"surface_to_mesh_by_area",
+             {{"mean_mm", f.surface_to_mesh_by_area.mean}, {"p99_mm", f.surface_to_mesh_by_area.p99}}},
             {"mesh_volume_mm3", f.mesh_volume},
             {"surface_volume_mm3", f.surface_volume},
             {"volume_ratio", f.volume_ratio}};
@@ -251,6 +253,8 @@ std::string quality_table(const std::vector<std::string>& names, const std::vect
         row("surface to mesh mean (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh.mean; }, "%.4f"); });
         row("surface to mesh 95% (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh.p95; }, "%.4f"); });
         row("surface to mesh max (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh.max; }, "%.4f"); });
+        row("surface to mesh by area mean (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh_by_area.mean; }, "%.4f"); });
+        row("surface to mesh by area 99% (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh_by_area.p99; }, "%.4f"); });
         row("volume ratio mesh / surface", [&](size_t i) { return fd(i, [](auto& s) { return s.volume_ratio; }, "%.4f"); });
     }
     return o.str();

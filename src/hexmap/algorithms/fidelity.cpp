@@ -51,6 +51,31 @@ SurfaceFidelity surface_fidelity(const HexMesh& mesh, const SurfaceIndex& surfac
             d2[i] = bidx.closest_point(sp[i]).distance;
     });
     d2.erase(std::remove(d2.begin(), d2.end(), -1.0), d2.end());
+    // By area: each triangle's centroid, weighing as the triangle's area.
+    const auto& tris = surface.surface().triangles;
+    std::vector<std::pair<double, double>> da(tris.size()); // distance, area
+    tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) {
+        const Vec3& a = sp[tris[i][0]];
+        const Vec3& b = sp[tris[i][1]];
+        const Vec3& c = sp[tris[i][2]];
+        da[i] = {bidx.closest_point((a + b + c) / 3.0).distance, 0.5 * (b - a).cross(c - a).norm()};
+    });
+    std::sort(da.begin(), da.end());
+    double area = 0, weighted = 0;
+    for (const auto& [dist, w] : da) {
+        area += w;
+        weighted += w * dist;
+    }
+    if (area > 0) {
+        f.surface_to_mesh_by_area.mean = weighted / area;
+        double acc = 0;
+        for (const auto& [dist, w] : da) {
+            acc += w;
+            f.surface_to_mesh_by_area.p99 = dist;
+            if (acc >= 0.99 * area)
+                break;
+        }
+    }
     f.mesh_to_surface = distance_stats(std::move(d1));
     f.surface_to_mesh = distance_stats(std::move(d2));
     f.mesh_volume = signed_volume(boundary);

@@ -15,10 +15,19 @@ struct DistanceStats {
     int samples = 0;
 };
 
+/// Distances from a surface to a mesh, each surface triangle's centroid weighing by the
+/// triangle's area: unlike the per-vertex figures, independent of how densely the surface is
+/// triangulated where (a segmentation's contours, for instance, put every vertex on an edge).
+struct AreaDistanceStats {
+    double mean = 0; ///< mm, area-weighted
+    double p99 = 0;  ///< mm, 99% of the surface's area is at most this far
+};
+
 /// Surface fidelity of a mesh.
 struct SurfaceFidelity {
     DistanceStats mesh_to_surface; ///< boundary nodes of the mesh to the surface
-    DistanceStats surface_to_mesh; ///< surface points to the mesh boundary (catches parts the mesh misses)
+    DistanceStats surface_to_mesh; ///< surface vertices to the mesh boundary (catches parts the mesh misses)
+    AreaDistanceStats surface_to_mesh_by_area; ///< surface triangles' centroids to the mesh boundary, by area
     double mesh_volume = 0;        ///< mm^3, enclosed by the mesh boundary
     double surface_volume = 0;     ///< mm^3, enclosed by the surface
     double volume_ratio = 0;       ///< mesh_volume / surface_volume

@@ -163,8 +163,8 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
     int inv = 0;
     min_and_inverted(mesh, r.min_sj_before, inv);
     report(progress, MessageKind::info,
-           "boundary on the surface: min scaled Jacobian " + std::to_string(r.min_sj_before) + ", " +
-               std::to_string(inv) + " inverted");
+           "boundary put on and spread over the surface: min scaled Jacobian " + std::to_string(r.min_sj_before) +
+               ", " + std::to_string(inv) + " inverted, for the optimiser to mend");
 
     HexOptimizationOptions o;
     o.target_quality = options.target_min_sj;

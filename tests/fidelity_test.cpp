@@ -1,0 +1,81 @@
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "fixtures.h"
+#include "hexmap/algorithms/fidelity.h"
+#include "hexmap/algorithms/meshing.h"
+
+namespace hexmap {
+namespace {
+
+/// Triangles from quads, points shared by position.
+struct QuadSurface {
+    TriangleSurface s;
+    std::map<std::array<long long, 3>, int> ids;
+    int point(const Vec3& p)
+    {
+        const std::array<long long, 3> key{std::llround(p.x() * 1e6), std::llround(p.y() * 1e6),
+                                           std::llround(p.z() * 1e6)};
+        const auto [it, added] = ids.emplace(key, static_cast<int>(s.points.size()));
+        if (added)
+            s.points.push_back(p);
+        return it->second;
+    }
+    /// A quad a-b-c-d cut into n x n quads, each in two triangles.
+    void quad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, int n = 1)
+    {
+        auto at = [&](int i, int j) {
+            const double u = double(i) / n, v = double(j) / n;
+            return point((1 - u) * (1 - v) * a + u * (1 - v) * b + u * v * c + (1 - u) * v * d);
+        };
+        for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j) {
+                s.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+                s.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+            }
+    }
+};
+
+/// The box [0, 4]^2 x [0, 4.2], its sides cut at z = 4, its top in top_cuts^2 quads.
+TriangleSurface raised_box(int top_cuts)
+{
+    QuadSurface q;
+    const double lo = 0, hi = 4, mid = 4, top = 4.2;
+    const Vec3 c[4] = {{lo, lo, 0}, {hi, lo, 0}, {hi, hi, 0}, {lo, hi, 0}};
+    auto up = [](const Vec3& p, double z) { return Vec3(p.x(), p.y(), z); };
+    q.quad(c[0], c[3], c[2], c[1]); // bottom
+    q.quad(up(c[0], top), up(c[1], top), up(c[2], top), up(c[3], top), top_cuts);
+    for (int k = 0; k < 4; ++k) {
+        const Vec3& a = c[k];
+        const Vec3& b = c[(k + 1) % 4];
+        q.quad(a, b, up(b, mid), up(a, mid));
+        q.quad(up(a, mid), up(b, mid), up(b, top), up(a, top));
+    }
+    return q.s;
+}
+
+// The mesh is the box [0, 4]^3, the surface that box raised to 4.2: the top lies 0.2 mm off,
+// the strips of the sides above z = 4 from 0 to 0.2 mm, the rest on the mesh. By area: mean
+// (16 * 0.2 + 4 * 0.8 * 0.1) / 99.2 mm and 99% within 0.2 mm, however finely the top is cut;
+// by vertex the figures follow where the vertices are.
+TEST(Fidelity, ByAreaDoesNotDependOnWhereTheVerticesAre)
+{
+    const BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4), {5, 5, 5});
+    const HexMesh mesh = mesh_blocks(b, nullptr, {Projection::none}).mesh;
+    const double area_mean = (16 * 0.2 + 4 * 0.8 * 0.1) / 99.2;
+    const SurfaceIndex coarse_index(raised_box(1));
+    const SurfaceFidelity coarse = surface_fidelity(mesh, coarse_index);
+    EXPECT_NEAR(coarse.surface_to_mesh_by_area.mean, area_mean, 1e-9);
+    EXPECT_NEAR(coarse.surface_to_mesh_by_area.p99, 0.2, 1e-9);
+    EXPECT_NEAR(coarse.surface_to_mesh.mean, 4 * 0.2 / 12, 1e-9); // 12 vertices, the 4 on top off
+    EXPECT_NEAR(coarse.surface_to_mesh.max, 0.2, 1e-9);
+    const SurfaceIndex fine_index(raised_box(4));
+    const SurfaceFidelity fine = surface_fidelity(mesh, fine_index);
+    EXPECT_NEAR(fine.surface_to_mesh_by_area.mean, area_mean, 1e-9);
+    EXPECT_NEAR(fine.surface_to_mesh_by_area.p99, 0.2, 1e-9);
+    EXPECT_NEAR(fine.surface_to_mesh.mean, 25 * 0.2 / 33, 1e-9); // 25 of 33 vertices on top
+}
+
+} // namespace
+} // namespace hexmap
