@@ -305,5 +305,31 @@ TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
     EXPECT_EQ(runs[0].mesh.mesh.block_of, runs[1].mesh.mesh.block_of);
 }
 
+// Seeded at 3 mm, the same template meets every goal of `hexmap run` on ICL: valid, minimum
+// scaled Jacobian >= 0.3, the surface within 0.1 mm of the mesh on average and 1 mm at most.
+TEST(TemplatesSlow, FemurAt3mmMeetsTheFitGoals)
+{
+    HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
+    HEXMAP_REQUIRE_SHARED(icl, "femur/staple_ICL_MRI_femur_r.stl");
+    const TriangleSurface ts = load_bone(tlem);
+    VoxelOptions vo;
+    vo.block_size = 8;
+    const VoxelBlocksResult t = make_voxel_blocks(ts, vo);
+    ASSERT_EQ(t.inverted_blocks, 0);
+    PipelineOptions po;
+    po.element_size = 3;
+    po.improve.restart_below_sj = 0.3; // as `run` does
+    const PipelineResult r = run_pipeline(t.blocks, &ts, load_bone(icl), po);
+    ASSERT_EQ(r.failed_stage, PipelineStage::none) << r.failure;
+    EXPECT_EQ(r.quality_improved.sj_nonpositive.count, 0);
+    EXPECT_GE(r.quality_improved.min_scaled_jacobian, 0.3);
+    EXPECT_LE(r.fidelity.surface_to_mesh.mean, 0.1);
+    EXPECT_LE(r.fidelity.surface_to_mesh.max, 1.0);
+    EXPECT_LT(r.fidelity.mesh_to_surface.max, 1e-3);
+    std::printf("ICL at 3 mm: %zu elements, min SJ %.3f, surface to mesh mean %.4f max %.4f mm\n",
+                r.mesh.mesh.elements.size(), r.quality_improved.min_scaled_jacobian, r.fidelity.surface_to_mesh.mean,
+                r.fidelity.surface_to_mesh.max);
+}
+
 } // namespace
 } // namespace hexmap
