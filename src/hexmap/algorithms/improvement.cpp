@@ -151,7 +151,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
         if (options.gap_distance > 0 && !boundary.empty())
             for (int pass = 0; pass < options.gap_passes; ++pass) {
                 const std::vector<int> n = close_gaps(mesh, topo, boundary, incident, surface, options.gap_distance,
-                                                              options.gap_min_sj);
+                                                      options.gap_min_sj);
                 moved.insert(moved.end(), n.begin(), n.end());
                 if (n.empty())
                     break;
