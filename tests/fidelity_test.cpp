@@ -77,5 +77,24 @@ TEST(Fidelity, ByAreaDoesNotDependOnWhereTheVerticesAre)
     EXPECT_NEAR(fine.surface_to_mesh.mean, 25 * 0.2 / 33, 1e-9); // 25 of 33 vertices on top
 }
 
+// The mesh's own box surface and, 1 mm above its top, a small loose triangle (0.005 mm^2, under
+// 1% of the area): the largest distance is 1 mm, the area's 99% is on the mesh.
+TEST(Fidelity, NinetyNinePercentByAreaLeavesOutASmallFarPart)
+{
+    const BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4), {5, 5, 5});
+    const HexMesh mesh = mesh_blocks(b, nullptr, {Projection::none}).mesh;
+    QuadSurface q;
+    const Vec3 c[8] = {{0, 0, 0}, {4, 0, 0}, {4, 4, 0}, {0, 4, 0}, {0, 0, 4}, {4, 0, 4}, {4, 4, 4}, {0, 4, 4}};
+    for (const auto& f : hex::faces)
+        q.quad(c[f[0]], c[f[1]], c[f[2]], c[f[3]]);
+    const int t0 = q.point(Vec3(2, 2, 5)), t1 = q.point(Vec3(2.1, 2, 5)), t2 = q.point(Vec3(2, 2.1, 5));
+    q.s.triangles.push_back({t0, t1, t2});
+    const SurfaceIndex idx(q.s);
+    const SurfaceFidelity f = surface_fidelity(mesh, idx);
+    EXPECT_NEAR(f.surface_to_mesh.max, 1.0, 1e-9);
+    EXPECT_NEAR(f.surface_to_mesh_by_area.p99, 0.0, 1e-9);
+    EXPECT_NEAR(f.surface_to_mesh_by_area.mean, 0.005 * 1.0 / (96 + 0.005), 1e-9);
+}
+
 } // namespace
 } // namespace hexmap

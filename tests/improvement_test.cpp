@@ -108,14 +108,18 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
     EXPECT_LE(r3.inverted_after, r2.inverted_after);
     EXPECT_GE(r3.min_sj_after, r2.min_sj_after);
     EXPECT_LT(r3.min_sj_after, 0.99);
-    // The round that gained nothing would only have been repeated: more rounds allowed change
-    // nothing.
+    // They stopped before the budget ran out, at a round that gained nothing. A further round
+    // from the result is that round again: it gains nothing, and it is the same each time.
     ASSERT_LT(r3.rounds, 7);
-    o.restarts = 9;
-    HexMesh longer = tangled;
-    const ImproveResult r4 = improve_mesh(longer, idx, {}, o);
-    EXPECT_EQ(r4.rounds, r3.rounds);
-    EXPECT_EQ(longer.points, all.points);
+    o.restarts = 0;
+    HexMesh again1 = all, again2 = all;
+    const ImproveResult a1 = improve_mesh(again1, idx, {}, o);
+    const ImproveResult a2 = improve_mesh(again2, idx, {}, o);
+    EXPECT_EQ(again1.points, again2.points);
+    EXPECT_FALSE(a1.inverted_after < r3.inverted_after ||
+                 (a1.inverted_after == r3.inverted_after && a1.min_sj_after > r3.min_sj_after))
+        << "a round after the last would have gained: " << a1.inverted_after << " inverted, min "
+        << a1.min_sj_after << " against " << r3.inverted_after << ", " << r3.min_sj_after;
     o.restarts = 6;
     o.restart_below_sj = 1.0;
     HexMesh bad_option = tangled;
@@ -201,14 +205,18 @@ TEST(ImprovementTest, GapClosingGoesPartOfTheWayWhenAllTheWayIsTooFar)
         if ((p - Vec3(1, 1, 1)).norm() < 1e-12)
             p = Vec3(1.7, 1.7, 1.7);
     ASSERT_LT(min_sj(m), ImproveOptions{}.gap_min_sj);
-    // All the way up is too far.
+    auto worst_at_centre = [&](const HexMesh& x) {
+        double w = 1;
+        for (const Hex& h : x.elements)
+            if (std::find(h.begin(), h.end(), centre) != h.end())
+                w = std::min(w, hex_scaled_jacobian(hex::corners_of(x.points, h)));
+        return w;
+    };
+    // All the way up is too far for the elements around the node.
     HexMesh up = m;
     up.points[centre] = apex;
-    double worst_up = 1;
-    for (const Hex& h : up.elements)
-        worst_up = std::min(worst_up, hex_scaled_jacobian(hex::corners_of(up.points, h)));
     ImproveOptions o;
-    ASSERT_LT(worst_up, o.gap_min_sj);
+    ASSERT_LT(worst_at_centre(up), o.gap_min_sj);
     auto apex_to_mesh = [&](const HexMesh& x) {
         return SurfaceIndex(exterior_surface(x.points, t)).closest_point(apex).distance;
     };
@@ -220,11 +228,8 @@ TEST(ImprovementTest, GapClosingGoesPartOfTheWayWhenAllTheWayIsTooFar)
     const ImproveResult r = improve_mesh(m, idx, {}, o);
     EXPECT_GE(r.gap_moves, 1);
     EXPECT_LT(apex_to_mesh(m), 1.5);
-    for (const Hex& h : m.elements)
-        if (std::find(h.begin(), h.end(), centre) != h.end()) {
-            EXPECT_GE(hex_scaled_jacobian(hex::corners_of(m.points, h)), o.gap_min_sj);
-        }
-    EXPECT_GE(r.min_sj_after, r.min_sj_input);
+    EXPECT_GE(worst_at_centre(m), o.gap_min_sj);
+    EXPECT_FALSE(r.kept_input);
     EXPECT_LT(idx.closest_point(m.points[centre]).distance, 1e-9);
     o.gap_min_sj = 1.0;
     EXPECT_THROW(improve_mesh(m, idx, {}, o), hexmap::InvalidInput);

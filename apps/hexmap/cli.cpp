@@ -135,11 +135,6 @@ BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size,
     const auto check = check_blocks(b, p.string(), o);
     for (const auto& w : check.warnings)
         con(MessageKind::warning, w);
-    if (!check.inverted_blocks.empty())
-        con(MessageKind::warning, p.string() + ": " + std::to_string(check.inverted_blocks.size()) + " of " +
-                                      std::to_string(b.blocks.size()) +
-                                      " blocks are inverted (worst scaled Jacobian " +
-                                      std::to_string(check.min_scaled_jacobian) + "); their elements start inverted");
     bool seeds_computed = false;
     if (b.seeds.empty()) {
         const double size = element_size > 0 ? element_size : bounding_box(b.points).diagonal() / 40.0;

@@ -69,15 +69,7 @@ int run_figures(const FiguresArgs& a, const Console& con)
         throw IoError(a.report.string() + ": not JSON: " + e.what());
     }
     fs::create_directories(a.output);
-    try {
-        render::render_blocks_on_surface(a.output / "a_blocks_on_target.png", target, blocks);
-    } catch (const IoError& e) {
-        // `run` starts itself under xvfb-run when there is no display; this command is the one
-        // it starts, so it says how.
-        if (std::string(e.what()).find("no display") == std::string::npos)
-            throw;
-        throw IoError("no display to render on; run this command under xvfb-run (xvfb-run -a hexmap figures ...)");
-    }
+    render::render_blocks_on_surface(a.output / "a_blocks_on_target.png", target, blocks);
     render::render_mesh_quality(a.output / "b_mesh_scaled_jacobian.png", mesh);
     std::vector<std::string> names;
     std::vector<std::vector<std::size_t>> hist;
@@ -87,10 +79,6 @@ int run_figures(const FiguresArgs& a, const Console& con)
             hist.push_back(rep[key]["scaled_jacobian"]["histogram"].get<std::vector<std::size_t>>());
         }
     render::render_histograms(a.output / "c_scaled_jacobian_histogram.png", names, hist);
-    if (!con.quiet)
-        std::printf("wrote         %s/ (a_blocks_on_target.png b_mesh_scaled_jacobian.png "
-                    "c_scaled_jacobian_histogram.png)\n",
-                    a.output.string().c_str());
     return ok;
 }
 
@@ -443,7 +431,19 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     fc->add_option("--mesh", f->mesh, "mesh (.vtu or .vtk)")->required();
     fc->add_option("--report", f->report, "report.json of the run (histograms)")->required();
     fc->add_option("-o,--output", f->output, "directory for the PNGs")->required();
-    out.push_back({fc, [f, &con] { return run_figures(*f, con); }});
+    out.push_back({fc, [f, &con] {
+                       // `run` starts this command under xvfb-run when there is no display; run
+                       // alone, it says how.
+                       if (!render::display_available())
+                           throw IoError("no display to render on; run this command under xvfb-run "
+                                         "(xvfb-run -a hexmap figures ...); nothing written");
+                       const int code = run_figures(*f, con);
+                       if (!con.quiet)
+                           std::printf("wrote         %s/ (a_blocks_on_target.png b_mesh_scaled_jacobian.png "
+                                       "c_scaled_jacobian_histogram.png)\n",
+                                       f->output.string().c_str());
+                       return code;
+                   }});
 }
 
 } // namespace hexmap::cli

@@ -16,8 +16,9 @@ struct DistanceStats {
 };
 
 /// Distances from a surface to a mesh, each surface triangle's centroid weighing by the
-/// triangle's area: unlike the per-vertex figures, independent of how densely the surface is
-/// triangulated where (a segmentation's contours, for instance, put every vertex on an edge).
+/// triangle's area: far less dependent than the per-vertex figures on where the surface's
+/// vertices lie (a segmentation's contours, for instance, put every vertex on an edge), though
+/// a large triangle across a rim is sampled at its centroid only. 0 for a surface of no area.
 struct AreaDistanceStats {
     double mean = 0; ///< mm, area-weighted
     double p99 = 0;  ///< mm, 99% of the surface's area is at most this far

@@ -22,35 +22,33 @@ struct Samples {
 };
 
 // For corner k and its m-th neighbour (hex::corner_neighbors[k][m]), the edge (hex::edges)
-// between them and whether it runs from k to that neighbour.
-struct CornerEdge {
-    int edge = 0;
-    bool from_corner = true;
-};
-constexpr std::array<std::array<CornerEdge, 3>, 8> corner_edges = [] {
-    std::array<std::array<CornerEdge, 3>, 8> t{};
+// between them; every such pair is an edge (checked at compile time).
+constexpr std::array<std::array<int, 3>, 8> corner_edges = [] {
+    std::array<std::array<int, 3>, 8> t{};
     for (int k = 0; k < 8; ++k)
         for (int m = 0; m < 3; ++m) {
             const int n = hex::corner_neighbors[k][m];
-            for (int e = 0; e < 12; ++e) {
-                if (hex::edges[e][0] == k && hex::edges[e][1] == n)
-                    t[k][m] = {e, true};
-                if (hex::edges[e][0] == n && hex::edges[e][1] == k)
-                    t[k][m] = {e, false};
-            }
+            t[k][m] = -1;
+            for (int e = 0; e < 12; ++e)
+                if ((hex::edges[e][0] == k && hex::edges[e][1] == n) || (hex::edges[e][0] == n && hex::edges[e][1] == k))
+                    t[k][m] = e;
         }
     return t;
 }();
+static_assert([] {
+    for (const auto& row : corner_edges)
+        for (int e : row)
+            if (e < 0)
+                return false;
+    return true;
+}(), "a corner's neighbour that is not along an edge");
 
 Samples samples(const hex::Corners& c)
 {
-    // Each edge vector and length once (a corner's vector is the edge's, or its exact negation).
-    std::array<Vec3, 12> ev;
+    // Each edge's length once (the two corners at its ends see the same length).
     std::array<double, 12> el{};
-    for (int e = 0; e < 12; ++e) {
-        ev[e] = c[hex::edges[e][1]] - c[hex::edges[e][0]];
-        el[e] = ev[e].norm();
-    }
+    for (int e = 0; e < 12; ++e)
+        el[e] = (c[hex::edges[e][1]] - c[hex::edges[e][0]]).norm();
     Samples s;
     double edge_sum = 0;
     auto put = [&s](int k, const Vec3& a, const Vec3& b, const Vec3& d, double la, double lb, double ld) {
@@ -59,11 +57,9 @@ Samples samples(const hex::Corners& c)
         s.q[k] = l > 0 ? s.det[k] / l : 0.0;
     };
     for (int k = 0; k < 8; ++k) {
-        const auto& ce = corner_edges[k];
-        const Vec3 a = ce[0].from_corner ? ev[ce[0].edge] : Vec3(-ev[ce[0].edge]);
-        const Vec3 b = ce[1].from_corner ? ev[ce[1].edge] : Vec3(-ev[ce[1].edge]);
-        const Vec3 d = ce[2].from_corner ? ev[ce[2].edge] : Vec3(-ev[ce[2].edge]);
-        const double la = el[ce[0].edge], lb = el[ce[1].edge], ld = el[ce[2].edge];
+        const auto& nb = hex::corner_neighbors[k];
+        const Vec3 a = c[nb[0]] - c[k], b = c[nb[1]] - c[k], d = c[nb[2]] - c[k];
+        const double la = el[corner_edges[k][0]], lb = el[corner_edges[k][1]], ld = el[corner_edges[k][2]];
         edge_sum += la + lb + ld;
         put(k, a, b, d, la, lb, ld);
     }

@@ -66,11 +66,13 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
             const int node = boundary[k];
             const Vec3 x0 = m.points[node];
             // All the way onto the vertex, or else as far towards it (on the surface) as the
-            // elements allow.
+            // elements allow; a point of the surface no nearer the vertex (across a thin part,
+            // or sideways) is no step towards it.
             bool done = false;
+            const double d0 = (x0 - sp[i]).norm();
             for (const double t : {1.0, 0.75, 0.5, 0.25}) {
                 m.points[node] = t == 1.0 ? sp[i] : surface.closest_point(x0 + t * (sp[i] - x0)).point;
-                if (worst_around(m, incident[node]) >= min_sj) {
+                if ((m.points[node] - sp[i]).norm() < d0 && worst_around(m, incident[node]) >= min_sj) {
                     done = true;
                     break;
                 }
@@ -163,8 +165,8 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
     int inv = 0;
     min_and_inverted(mesh, r.min_sj_before, inv);
     report(progress, MessageKind::info,
-           "boundary put on and spread over the surface: min scaled Jacobian " + std::to_string(r.min_sj_before) +
-               ", " + std::to_string(inv) + " inverted, for the optimiser to mend");
+           "boundary put on the surface, spread and gaps closed: min scaled Jacobian " +
+               std::to_string(r.min_sj_before) + ", " + std::to_string(inv) + " inverted before optimisation");
 
     HexOptimizationOptions o;
     o.target_quality = options.target_min_sj;

@@ -25,7 +25,8 @@ struct ImproveOptions {
     /// Gap closing, after coverage relaxation: each surface vertex farther than this (mm) from
     /// the mesh boundary pulls one of its nearest boundary nodes onto itself, or else as far
     /// towards it on the surface (3/4, 1/2, 1/4 of the way) as keeps every element around that
-    /// node at a scaled Jacobian of at least `gap_min_sj`; after optimisation once more, those
+    /// node at a scaled Jacobian of at least `gap_min_sj` (a fixed level: a node whose elements
+    /// are below it moves only where that lifts them to it); after optimisation once more, those
     /// nodes then staying where they are. This brings nodes onto sharp rims and into pits that
     /// relaxation leaves short. 0: off.
     double gap_distance = 0.5;
@@ -46,13 +47,13 @@ struct ImproveOptions {
 /// Outcome of improve_mesh.
 struct ImproveResult {
     double min_sj_input = 0;   ///< as given
-    double min_sj_before = 0;  ///< after putting the boundary on the surface
+    double min_sj_before = 0;  ///< after putting the boundary on the surface, spreading it and gap closing
     double min_sj_after = 0;
     int inverted_input = 0;
     int inverted_after = 0;
     bool goal_reached = false; ///< min_sj_after >= target_min_sj
     bool kept_input = false;   ///< the result was worse than the input, so the input was returned
-    int gap_moves = 0;         ///< boundary nodes moved by gap closing
+    int gap_moves = 0;         ///< moves of gap closing (a node may move in several passes)
     int rounds = 1;            ///< rounds run (1 + restarts used)
     HexOptimizationResult optimization;
     int below_goal_count = 0;    ///< elements still below the goal

@@ -387,10 +387,14 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         }
         if (r.inverted_blocks > 0 && i + 1 < shifts.size()) {
             char text[160];
-            std::snprintf(text, sizeof text,
-                          "grid shifted by (%.1f, %.1f, %.1f) cube: %d block(s) inverted after fitting; trying "
-                          "another",
-                          shifts[i].x(), shifts[i].y(), shifts[i].z(), r.inverted_blocks);
+            if (i == 0)
+                std::snprintf(text, sizeof text, "first grid: %d block(s) inverted after fitting; trying another",
+                              r.inverted_blocks);
+            else
+                std::snprintf(text, sizeof text,
+                              "grid shifted by (%.1f, %.1f, %.1f) cube: %d block(s) inverted after fitting; trying "
+                              "another",
+                              shifts[i].x(), shifts[i].y(), shifts[i].z(), r.inverted_blocks);
             report(progress, MessageKind::info, text);
         }
         if (i == 0 || r.inverted_blocks < best.inverted_blocks ||
