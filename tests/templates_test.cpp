@@ -275,6 +275,14 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
                 r.blocks.blocks.size(), r.min_scaled_jacobian);
 }
 
+/// The femur template of the tests below: the TLEM2 MRI right femur in 8 mm cubes.
+VoxelBlocksResult femur_template(const TriangleSurface& tlem)
+{
+    VoxelOptions vo;
+    vo.block_size = 8;
+    return make_voxel_blocks(tlem, vo);
+}
+
 // Femur population: one voxel template of a right femur onto other right femurs and onto a
 // mirrored left femur. Every mesh is valid and has the same nodes, elements and connectivity.
 TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
@@ -283,9 +291,7 @@ TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
     HEXMAP_REQUIRE_SHARED(icl, "femur/staple_ICL_MRI_femur_r.stl");
     HEXMAP_REQUIRE_SHARED(mc22_l, "femur/staple_MC22_femur_l.stl");
     const TriangleSurface ts = load_bone(tlem);
-    VoxelOptions vo;
-    vo.block_size = 8;
-    const VoxelBlocksResult t = make_voxel_blocks(ts, vo);
+    const VoxelBlocksResult t = femur_template(ts);
     ASSERT_EQ(t.inverted_blocks, 0);
     const TriangleSurface targets[] = {load_bone(icl), transformed(load_bone(mc22_l), mirror_transform(0))};
     std::vector<PipelineResult> runs;
@@ -312,9 +318,7 @@ TEST(TemplatesSlow, FemurAt3mmMeetsTheFitGoals)
     HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
     HEXMAP_REQUIRE_SHARED(icl, "femur/staple_ICL_MRI_femur_r.stl");
     const TriangleSurface ts = load_bone(tlem);
-    VoxelOptions vo;
-    vo.block_size = 8;
-    const VoxelBlocksResult t = make_voxel_blocks(ts, vo);
+    const VoxelBlocksResult t = femur_template(ts);
     ASSERT_EQ(t.inverted_blocks, 0);
     PipelineOptions po;
     po.element_size = 3;
