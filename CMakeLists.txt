@@ -54,6 +54,7 @@ add_library(hexmap
   src/hexmap/algorithms/thin_plate_spline.cpp
   src/hexmap/algorithms/enclose.cpp
   src/hexmap/algorithms/displacement.cpp
+  src/hexmap/algorithms/linear_program.cpp
   src/hexmap/algorithms/hex_optimization.cpp
   src/hexmap/algorithms/harmonic.cpp
   src/hexmap/algorithms/morph.cpp

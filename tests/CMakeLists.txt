@@ -12,6 +12,7 @@ add_executable(hexmap_tests
   meshing_test.cpp
   quality_test.cpp
   improvement_test.cpp
+  linear_program_test.cpp
   fidelity_test.cpp
   fe_export_test.cpp
   fe_import_test.cpp

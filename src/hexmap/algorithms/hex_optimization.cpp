@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "hexmap/algorithms/linear_program.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/core/hex.h"
 
@@ -296,7 +297,102 @@ public:
             }
         }
         pts_[v] = x0;
-        return false;
+        return lp_move(v, scale);
+    }
+
+    // The scaled Jacobians of the samples around v that move with it (corners at v or next to
+    // it along an edge, and the centres), in a fixed order.
+    void moving_samples(int v, std::vector<double>& q) const
+    {
+        q.clear();
+        for (int e : incident_[v]) {
+            const Hex& h = hexes_[e];
+            const int lv = static_cast<int>(std::find(h.begin(), h.end(), v) - h.begin());
+            const auto s = samples(hex::corners_of(pts_, h)).q;
+            for (int k = 0; k < 8; ++k) {
+                const auto& nb = hex::corner_neighbors[k];
+                if (k == lv || nb[0] == lv || nb[1] == lv || nb[2] == lv)
+                    q.push_back(s[k]);
+            }
+            q.push_back(s[8]);
+        }
+    }
+
+    // Local untangling by linear programming (Freitag and Plassmann 2000): the move of v within
+    // half its move scale (in its tangent plane for a surface vertex) that maximises the worst
+    // of the samples moving with it, those linearised at the current position; tried whole,
+    // half and a quarter way, put back on the surface. The samples that do not move with v stay
+    // as they are, so the worst around v cannot fall. True if the worst of the moving ones rose.
+    bool lp_move(int v, double scale)
+    {
+        const Vec3 x0 = pts_[v];
+        std::vector<Vec3> dirs;
+        if (role(v) == VertexRole::on_surface) {
+            const Vec3 n = surface_->triangle_unit_normal(surface_->closest_point(x0).triangle);
+            dirs = {n.unitOrthogonal(), n.cross(n.unitOrthogonal())};
+        } else {
+            dirs = {Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()};
+        }
+        std::vector<double> q0, qp, qm;
+        moving_samples(v, q0);
+        if (q0.empty())
+            return false;
+        const double m0 = *std::min_element(q0.begin(), q0.end());
+        if (m0 >= opt_.target_quality)
+            return false;
+        const double radius = 0.5 * scale, h = 1e-4 * scale;
+        // Unknowns: along each direction a move forward and one back, in units of the radius,
+        // then the gain tau. Rows: tau - sum_i g_ki (y_i+ - y_i-) <= q_k - m0 for each sample,
+        // then y <= 1 and tau <= target - m0.
+        const size_t nd = dirs.size(), nvar = 2 * nd + 1, ns = q0.size();
+        std::vector<std::vector<double>> a(ns, std::vector<double>(nvar, 0.0));
+        for (size_t i = 0; i < nd; ++i) {
+            pts_[v] = x0 + h * dirs[i];
+            moving_samples(v, qp);
+            pts_[v] = x0 - h * dirs[i];
+            moving_samples(v, qm);
+            for (size_t k = 0; k < ns; ++k) {
+                const double g = (qp[k] - qm[k]) / (2 * h) * radius;
+                a[k][2 * i] = -g;
+                a[k][2 * i + 1] = g;
+            }
+        }
+        pts_[v] = x0;
+        std::vector<double> b(ns);
+        for (size_t k = 0; k < ns; ++k) {
+            a[k][nvar - 1] = 1;
+            b[k] = q0[k] - m0;
+        }
+        for (size_t j = 0; j < nvar; ++j) {
+            std::vector<double> row(nvar, 0.0);
+            row[j] = 1;
+            a.push_back(std::move(row));
+            b.push_back(j + 1 < nvar ? 1.0 : opt_.target_quality - m0);
+        }
+        // Maximise tau; a small cost on the move picks the shortest of equal optima.
+        std::vector<double> c(nvar, -1e-3);
+        c[nvar - 1] = 1;
+        const LinearProgramResult lp = maximize_linear(c, a, b);
+        if (!lp.optimal || !(lp.x[nvar - 1] > 0))
+            return false;
+        Vec3 dx = Vec3::Zero();
+        for (size_t i = 0; i < nd; ++i)
+            dx += (lp.x[2 * i] - lp.x[2 * i + 1]) * radius * dirs[i];
+        double best = m0;
+        Vec3 best_x = x0;
+        for (double f : {1.0, 0.5, 0.25}) {
+            double e1 = 0, w1 = 0;
+            if (!trial(v, x0 + f * dx, e1, w1))
+                continue;
+            moving_samples(v, qp);
+            const double m1 = *std::min_element(qp.begin(), qp.end());
+            if (m1 > best + 1e-9) {
+                best = m1;
+                best_x = pts_[v];
+            }
+        }
+        pts_[v] = best > m0 ? best_x : x0;
+        return best > m0;
     }
 
     HexOptimizationResult run(const ProgressCallback& progress)
@@ -405,8 +501,8 @@ public:
             }
             if (progress && (sweep % 10) == 9)
                 report(progress, MessageKind::info,
-                       "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " + std::to_string(m) +
-                           ", " + std::to_string(inv) + " inverted");
+                       "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " +
+                           std::to_string(m) + ", " + std::to_string(inv) + " inverted");
         }
         summarize(r.min_quality_after, r.inverted_after);
         r.target_reached = r.min_quality_after >= opt_.target_quality;
