@@ -5,6 +5,7 @@
 #include "fixtures.h"
 #include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/enclose.h"
+#include "hexmap/algorithms/hex_optimization.h"
 #include "hexmap/algorithms/improvement.h"
 #include "hexmap/algorithms/meshing.h"
 #include "hexmap/algorithms/quality.h"
@@ -58,6 +59,40 @@ HexMesh tangled_box(unsigned seed, double amplitude)
         if (!t.is_exterior[i])
             m.points[i] += amplitude * Vec3(rnd(), rnd(), rnd());
     return m;
+}
+
+// Eight hexes around one free vertex, the other 26 fixed: a tangle (5 hexes inverted) that the
+// gradient and compass moves alone leave with 4 inverted (minimum -0.047), each of their moves
+// lowering some corner, while the vertex's own linear program finds where all are positive.
+TEST(ImprovementTest, OptimiserFreesAStuckVertexByLinearProgramming)
+{
+    // A jittered 3x3x3 grid of nodes, the centre one (13) far off.
+    std::vector<Vec3> p = {
+        {-0.094, -0.239, -0.335}, {0.954, -0.182, 0.229}, {2.209, -0.254, 0.115}, {-0.234, 1.167, 0.321},
+        {0.723, 1.295, 0.248}, {1.846, 1.186, -0.234}, {0.085, 1.769, -0.049}, {0.710, 1.720, 0.172},
+        {1.717, 2.034, 0.134}, {-0.056, 0.153, 1.099}, {0.777, -0.332, 1.143}, {2.311, 0.334, 0.724},
+        {0.113, 0.686, 0.759}, {1.669, 0.971, 1.104}, {1.780, 1.265, 1.129}, {-0.324, 2.346, 1.057},
+        {1.027, 1.761, 0.752}, {2.191, 1.664, 1.290}, {-0.230, -0.334, 2.263}, {1.024, 0.208, 1.964},
+        {2.342, -0.155, 2.007}, {-0.304, 1.032, 1.851}, {0.710, 0.971, 1.834}, {1.786, 1.069, 1.879},
+        {-0.296, 1.791, 1.852}, {1.266, 2.147, 1.976}, {1.654, 2.205, 1.900},
+    };
+    auto id = [](int i, int j, int k) { return i + 3 * j + 9 * k; };
+    std::vector<Hex> hexes;
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+                hexes.push_back({id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k), id(i, j, k + 1),
+                                 id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)});
+    std::vector<VertexRole> roles(p.size(), VertexRole::fixed);
+    roles[id(1, 1, 1)] = VertexRole::free;
+    const std::vector<Vec3> start = p;
+    const HexOptimizationResult r = optimize_hexes(p, hexes, roles, nullptr);
+    EXPECT_GT(r.inverted_before, 0);
+    EXPECT_EQ(r.inverted_after, 0);
+    EXPECT_GT(r.min_quality_after, 0.1); // 0.134
+    for (size_t v = 0; v < p.size(); ++v)
+        if (roles[v] == VertexRole::fixed)
+            EXPECT_EQ(p[v], start[v]) << v;
 }
 
 TEST(ImprovementTest, UntanglesATangledMesh)
