@@ -7,7 +7,10 @@
 /// Verdict's scaled Jacobian) of its hexes of max(0, target - q)^2, q the scaled Jacobian there
 /// (a barrier-free energy in the spirit of Knupp's untangling functions, so it works from
 /// inverted elements too). A move is kept only if it lowers that energy and does not lower the
-/// worst quality around the vertex, so the minimum scaled Jacobian never gets worse.
+/// worst quality around the vertex, so the minimum scaled Jacobian never gets worse. Then
+/// polishing raises the worst quality around each vertex still below the target by direct
+/// search, and where that finds no move, by a small linear program on the vertex's position
+/// (Freitag and Plassmann's local untangling, on the scaled Jacobians linearised there).
 
 #include <vector>
 
