@@ -1,4 +1,4 @@
-// Automatic templates (voxel kind), the surface morph, harmonic spreading and the pillow need.
+// Automatic templates (O-grid and voxel kinds), the surface morph, harmonic spreading and the pillow need.
 #include <map>
 #include <set>
 
@@ -109,6 +109,56 @@ TEST(VoxelBlocksTest, RejectsUnusableOptions)
     o.pillow_thickness = 0.7;
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     EXPECT_THROW(make_voxel_blocks(TriangleSurface{}, VoxelOptions{}), InvalidInput);
+}
+
+TEST(OgridBlocksTest, SlabsOfFiveBlocksAlongTheLongAxis)
+{
+    const TriangleSurface s = test::make_ellipsoid(15, 60, 20); // long along y
+    OgridOptions o;
+    o.slabs = 6;
+    const BlockStructure b = make_ogrid_blocks(s, o);
+    ASSERT_EQ(b.blocks.size(), 5u * 6u);
+    EXPECT_EQ(b.points.size(), 8u * 7u);
+    EXPECT_GT(min_scaled_jacobian(b.points, b.blocks), 0.0);
+    EXPECT_EQ(exterior_euler_characteristic(b), 2);
+    EXPECT_TRUE(seed_conflicts(b.blocks, b.seeds).empty());
+    // The stations run along the long axis and span the surface.
+    double lo = 1e9, hi = -1e9;
+    for (const Vec3& p : b.points) {
+        lo = std::min(lo, p.y());
+        hi = std::max(hi, p.y());
+        EXPECT_LE(std::abs(p.x()), 15.0 + 1e-9);
+        EXPECT_LE(std::abs(p.z()), 20.0 + 1e-9);
+    }
+    EXPECT_NEAR(lo, -60, 1e-6);
+    EXPECT_NEAR(hi, 60, 1e-6);
+}
+
+TEST(OgridBlocksTest, DefaultSeedsGiveAboutTheElementCountOnAnyShape)
+{
+    // A slender and a stubby bone-like shape: a size from the bounding box's diagonal would give
+    // them very different counts.
+    for (const TriangleSurface& s : {test::make_ellipsoid(10, 120, 12), test::make_ellipsoid(20, 30, 25)}) {
+        const BlockStructure b = make_ogrid_blocks(s);
+        const double n = static_cast<double>(element_count(b.seeds));
+        EXPECT_NEAR(n, 16000.0, 0.15 * 16000.0);
+    }
+    OgridOptions o;
+    o.elements = 2000;
+    EXPECT_NEAR(static_cast<double>(element_count(make_ogrid_blocks(test::make_ellipsoid(20, 30, 25), o).seeds)),
+                2000.0, 0.25 * 2000.0);
+    // An element size is honoured: the longest chord edge over the size, plus one node.
+    o.element_size = 5;
+    const BlockStructure sized = make_ogrid_blocks(test::make_ellipsoid(20, 30, 25), o);
+    EXPECT_EQ(sized.seeds, seeds_from_element_size(sized, 5));
+}
+
+TEST(OgridBlocksTest, RejectsUnusableOptions)
+{
+    const TriangleSurface s = test::make_ellipsoid(15, 60, 20);
+    for (auto bad : {OgridOptions{0, 0.45, 0, 16000}, OgridOptions{8, 1.0, 0, 16000}, OgridOptions{8, 0.45, 0, 0}})
+        EXPECT_THROW(make_ogrid_blocks(s, bad), InvalidInput);
+    EXPECT_THROW(make_ogrid_blocks(TriangleSurface{}), InvalidInput);
 }
 
 TEST(PillowNeedTest, BoxGridNeedsItAndItsPillowedFormDoesNot)

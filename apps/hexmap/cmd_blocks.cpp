@@ -119,7 +119,7 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
     c->add_option("--block-size", a->block_size, "voxel: cube edge in mm (default: diagonal/20)")->check(positive());
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
-    c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid diagonal/60, box diagonal/30, voxel block size/2)")
+    c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid about 16000 elements, box diagonal/30, voxel block size/2)")
         ->check(positive());
     c->add_option("-o,--output", a->output, "template (.vtk legacy 4.2 or .vtu)")->required();
     c->add_flag("--allow-inverted", a->allow_inverted, "write the template even if blocks are inverted (to inspect them)");

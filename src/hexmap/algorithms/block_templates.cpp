@@ -16,8 +16,8 @@ BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOpti
 {
     if (surface.points.size() < 4)
         throw InvalidInput("an O-grid template needs a surface");
-    if (options.slabs < 1 || !(options.inner_fraction > 0 && options.inner_fraction < 1))
-        throw InvalidInput("O-grid: slabs must be >= 1 and inner_fraction in (0, 1)");
+    if (options.slabs < 1 || !(options.inner_fraction > 0 && options.inner_fraction < 1) || options.elements < 1)
+        throw InvalidInput("O-grid: slabs must be >= 1, inner_fraction in (0, 1) and elements >= 1");
     const PrincipalFrame f = principal_frame(surface.points);
     // Local coordinates (u along the long axis, v, w across), right-handed.
     std::vector<Vec3> local;
@@ -67,8 +67,10 @@ BlockStructure make_ogrid_blocks(const TriangleSurface& surface, const OgridOpti
         for (const auto& q : quads)
             b.blocks.push_back({q[0], q[1], q[2], q[3], q[0] + 8, q[1] + 8, q[2] + 8, q[3] + 8});
     }
-    const double size = options.element_size > 0 ? options.element_size : bounding_box(surface).diagonal() / 60.0;
-    b.seeds = seeds_from_element_size(b, size);
+    // A count rather than a size by default: the bounding box's diagonal says little of a bone's
+    // volume (diagonal / 60 gives 17k elements on a femur but 51k on a stubby distal phalanx).
+    b.seeds = options.element_size > 0 ? seeds_from_element_size(b, options.element_size)
+                                       : seeds_for_element_count(b, options.elements);
     return b;
 }
 

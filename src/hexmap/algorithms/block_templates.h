@@ -11,7 +11,8 @@ namespace hexmap {
 struct OgridOptions {
     int slabs = 8;             ///< slabs along the principal (long) axis, >= 1
     double inner_fraction = 0.45; ///< size of the centre block relative to the section's box (0, 1)
-    double element_size = 0;   ///< mm, for the seeds; 0: the bounding-box diagonal / 60
+    double element_size = 0;   ///< mm, for the seeds; 0: seeds for about `elements` elements
+    long long elements = 16000; ///< element count of the seeds when element_size is 0 (> 0)
 };
 
 /// An O-grid block structure for a long bone: slabs along its principal axis, each cross-section
