@@ -19,6 +19,7 @@
 #include "hexmap/io/mesh_io.h"
 #include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/seeding.h"
+#include "fixtures.h"
 #include "test_data.h"
 
 namespace hexmap {
@@ -295,6 +296,42 @@ TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
     EXPECT_EQ(r.code, 3) << r.err;
     EXPECT_NE(r.err.find("hexahedra"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
+}
+
+// A torus's template cannot take a ball's shape: blocks around the hole turn inside out once
+// the pillow layer is fitted. run-failed.json then lists the worst of them and where they are,
+// and --keep-failed writes the blocks as they were.
+TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
+{
+    const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
+    io::write_stl(torus, test::make_torus(30, 10, 64, 32));
+    io::write_stl(ball, test::make_ellipsoid(40, 40, 40));
+    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 8 -o " + templ.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
+               ball.string() + " -o " + out.string() + " --no-figures --keep-failed");
+    ASSERT_EQ(r.code, 6) << r.err;
+    EXPECT_NE(r.err.find("inverted"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
+    nlohmann::json failed;
+    std::ifstream(out / "run-failed.json") >> failed;
+    ASSERT_TRUE(failed["failed_stage"] == "meshing" || failed["failed_stage"] == "mapping") << failed["failed_stage"];
+    const auto count = failed["inverted_blocks"]["count"].get<std::size_t>();
+    const auto& worst = failed["inverted_blocks"]["worst"];
+    ASSERT_GT(count, 0u);
+    EXPECT_EQ(worst.size(), std::min<std::size_t>(count, 100));
+    const BlockStructure kept = io::read_blocks(out / "failed-blocks.vtk");
+    double previous = -1e9;
+    for (const auto& w : worst) {
+        const double sj = w["scaled_jacobian"].get<double>();
+        EXPECT_LE(sj, 0.0);
+        EXPECT_GE(sj, previous); // worst first
+        previous = sj;
+        const auto id = w["block"].get<std::size_t>();
+        ASSERT_LT(id, kept.blocks.size());
+        EXPECT_NEAR(hex_scaled_jacobian(hex::corners_of(kept.points, kept.blocks[id])), sj, 1e-9);
+        EXPECT_EQ(w["centroid_mm"].size(), 3u);
+    }
 }
 
 // Pixel statistics of a PNG: (number of distinct grey levels, mean).

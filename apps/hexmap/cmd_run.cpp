@@ -1,5 +1,6 @@
 // hexmap run: template + subject surface -> FE-ready mesh, report and pictures in one command;
 // hexmap figures: the pictures alone (run calls it under xvfb-run when there is no display).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include "cli.h"
 #include "hexmap/algorithms/mirror.h"
 #include "hexmap/algorithms/pipeline.h"
+#include "hexmap/algorithms/quality.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
 #include "hexmap/io/io.h"
@@ -245,9 +247,35 @@ int run_run(const RunArgs& a, const Console& con)
     case PipelineStage::registration:
         return fail(registration_failed, "registration", r.failure);
     case PipelineStage::mapping:
-        return fail(goal_missed, "mapping", r.failure);
-    case PipelineStage::meshing:
-        return fail(goal_missed, "meshing", r.failure);
+    case PipelineStage::meshing: {
+        // Which blocks turned inside out, and where (the worst 100; on request the blocks
+        // themselves).
+        const BlockStructure& fb = r.failed_blocks;
+        std::vector<std::pair<double, size_t>> bad;
+        for (size_t id = 0; id < fb.blocks.size(); ++id) {
+            const double sj = hex_scaled_jacobian(hex::corners_of(fb.points, fb.blocks[id]));
+            if (sj <= 0)
+                bad.emplace_back(sj, id);
+        }
+        std::sort(bad.begin(), bad.end());
+        json blocks_json = json::array();
+        for (size_t k = 0; k < std::min<size_t>(bad.size(), 100); ++k) {
+            const hex::Corners c = hex::corners_of(fb.points, fb.blocks[bad[k].second]);
+            Vec3 centre = Vec3::Zero();
+            for (const Vec3& p : c)
+                centre += p / 8.0;
+            blocks_json.push_back({{"block", bad[k].second},
+                                   {"scaled_jacobian", bad[k].first},
+                                   {"centroid_mm", {centre.x(), centre.y(), centre.z()}}});
+        }
+        std::string kept;
+        if (a.keep_failed && !fb.blocks.empty()) {
+            io::write_blocks(a.outdir / "failed-blocks.vtk", fb);
+            kept = "wrote " + (a.outdir / "failed-blocks.vtk").string() + " for inspection";
+        }
+        return fail(goal_missed, r.failed_stage == PipelineStage::mapping ? "mapping" : "meshing", r.failure,
+                    {{"inverted_blocks", {{"count", bad.size()}, {"worst", blocks_json}}}}, kept);
+    }
     case PipelineStage::improvement: {
         // Where the elements are that could not be made valid, and on request the mesh itself,
         // under names that do not look like a result.
@@ -419,7 +447,7 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
     c->add_flag("--keep-failed", a->keep_failed,
                 "when elements stay inverted after improvement, write the mesh as failed-mesh.vtu (and "
-                "failed-blocks.vtk) for inspection; run-failed.json lists the worst elements either way");
+                "failed-blocks.vtk) for inspection, and when blocks invert in mapping, the mapped blocks as failed-blocks.vtk; run-failed.json lists the worst elements or the inverted blocks either way");
     c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
     c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");
     out.push_back({c, [a, &con] { return run_run(*a, con); }});

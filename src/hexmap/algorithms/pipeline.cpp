@@ -49,6 +49,7 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
             r.failed_stage = PipelineStage::mapping;
             r.failure = std::to_string(r.map.inverted_blocks.size()) + " block(s) inverted after mapping (worst scaled Jacobian " +
                         std::to_string(r.map.min_scaled_jacobian) + ")";
+            r.failed_blocks = r.map.blocks;
             return r;
         }
         report(progress, MessageKind::warning,
@@ -75,7 +76,9 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
         const FitResult fit = fit_blocks(b, index, {}, progress);
         if (fit.repair.inverted_after > 0) {
             r.failed_stage = PipelineStage::meshing;
-            r.failure = "the pillowed block structure has inverted blocks";
+            r.failure = std::to_string(fit.repair.inverted_after) +
+                        " block(s) of the pillowed structure inverted after fitting it to the target";
+            r.failed_blocks = std::move(b);
             return r;
         }
     }

@@ -47,6 +47,9 @@ struct PipelineResult {
     std::vector<StageTime> timings;
     PipelineStage failed_stage = PipelineStage::none; ///< none when every goal was met
     std::string failure;         ///< why, when failed_stage is not none
+    /// When mapping or meshing failed on inverted blocks: those blocks as they were then (the
+    /// mapped structure, or the pillowed one fitted to the target), for inspection.
+    BlockStructure failed_blocks;
 };
 
 /// Runs map -> seed -> pillow -> mesh -> improve -> quality for one target. Without
