@@ -86,13 +86,20 @@ TEST(ImprovementTest, OptimiserFreesAStuckVertexByLinearProgramming)
     std::vector<VertexRole> roles(p.size(), VertexRole::fixed);
     roles[id(1, 1, 1)] = VertexRole::free;
     const std::vector<Vec3> start = p;
-    const HexOptimizationResult r = optimize_hexes(p, hexes, roles, nullptr);
+    std::vector<Vec3> without = p;
+    const HexOptimizationResult classic = optimize_hexes(without, hexes, roles, nullptr);
+    EXPECT_EQ(classic.inverted_after, 4);
+    HexOptimizationOptions o;
+    o.lp_moves = true;
+    const HexOptimizationResult r = optimize_hexes(p, hexes, roles, nullptr, o);
     EXPECT_GT(r.inverted_before, 0);
     EXPECT_EQ(r.inverted_after, 0);
     EXPECT_GT(r.min_quality_after, 0.1); // 0.134
-    for (size_t v = 0; v < p.size(); ++v)
-        if (roles[v] == VertexRole::fixed)
+    for (size_t v = 0; v < p.size(); ++v) {
+        if (roles[v] == VertexRole::fixed) {
             EXPECT_EQ(p[v], start[v]) << v;
+        }
+    }
 }
 
 TEST(ImprovementTest, UntanglesATangledMesh)
@@ -111,6 +118,35 @@ TEST(ImprovementTest, UntanglesATangledMesh)
         EXPECT_LT(idx.closest_point(m.points[v]).distance, 1e-3);
 }
 
+// When the rounds leave elements inverted, a last round with the optimiser's linear-programming
+// moves runs from the best mesh and is kept only if it is better; a valid mesh does not get it.
+TEST(ImprovementTest, LastRoundWithLinearProgrammingIsKeptOnlyWhenBetter)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    const HexMesh tangled = tangled_box(777, 1.8);
+    ImproveOptions o;
+    o.max_sweeps = 1;
+    o.restarts = 0;
+    o.lp_round = false;
+    HexMesh without = tangled;
+    const ImproveResult r0 = improve_mesh(without, idx, {}, o);
+    ASSERT_GT(r0.inverted_after, 0);
+    o.lp_round = true;
+    HexMesh with = tangled;
+    const ImproveResult r1 = improve_mesh(with, idx, {}, o);
+    EXPECT_EQ(r1.rounds, 2);
+    EXPECT_TRUE(r1.lp_round_kept);
+    EXPECT_LT(r1.inverted_after, r0.inverted_after);
+    EXPECT_EQ(r1.inverted_after, static_cast<int>(std::count_if(with.elements.begin(), with.elements.end(), [&](const Hex& h) {
+                  return hex_scaled_jacobian(hex::corners_of(with.points, h)) <= 0;
+              })));
+    HexMesh good = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    const ImproveResult g = improve_mesh(good, idx, {}, o);
+    EXPECT_EQ(g.rounds, 1);
+    EXPECT_FALSE(g.lp_round_kept);
+}
+
 // With a budget too small for one round, further rounds start from the best mesh so far: they
 // never end worse than one round, and they stop once nothing is inverted.
 TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
@@ -121,6 +157,7 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
     ImproveOptions o;
     o.max_sweeps = 1;
     o.restarts = 0;
+    o.lp_round = false; // the rounds alone (the last round is tested below)
     HexMesh one = tangled;
     const ImproveResult r1 = improve_mesh(one, idx, {}, o);
     ASSERT_GT(r1.inverted_after, 0) << "one sweep should not untangle this mesh";

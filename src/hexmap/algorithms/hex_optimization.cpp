@@ -297,7 +297,7 @@ public:
             }
         }
         pts_[v] = x0;
-        return lp_move(v, scale);
+        return opt_.lp_moves && lp_move(v, scale);
     }
 
     // The scaled Jacobians of the samples around v that move with it (corners at v or next to
@@ -477,33 +477,37 @@ public:
             }
         }
         // Polishing: direct search on the worst element around each vertex still below the
-        // target, while the minimum keeps rising.
-        best_min = m;
-        best_sweep = 0;
-        for (int sweep = 0; sweep < opt_.max_sweeps && any_bad; ++sweep, ++r.sweeps) {
-            std::vector<char> did_move(pts_.size(), 0);
-            for (const std::vector<int>& group : colour_groups_)
-                tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
-                    const int v = group[i];
-                    if (active[v])
-                        did_move[v] = polish(v) ? 1 : 0;
-                });
-            const int moved = static_cast<int>(std::count(did_move.begin(), did_move.end(), 1));
-            r.moves += moved;
-            if (moved == 0)
-                break;
-            any_bad = mark_bad();
-            if (m > best_min + 1e-3) {
-                best_min = m;
-                best_sweep = sweep;
-            } else if (sweep - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
-                break; // with inverted elements left, three times the patience
+        // target, while the minimum keeps rising (with lp_moves, a vertex that direct search
+        // cannot move tries its linear program).
+        auto polishing = [&]() {
+            best_min = m;
+            best_sweep = 0;
+            for (int sweep = 0; sweep < opt_.max_sweeps && any_bad; ++sweep, ++r.sweeps) {
+                std::vector<char> did_move(pts_.size(), 0);
+                for (const std::vector<int>& group : colour_groups_)
+                    tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
+                        const int v = group[i];
+                        if (active[v])
+                            did_move[v] = polish(v) ? 1 : 0;
+                    });
+                const int moved = static_cast<int>(std::count(did_move.begin(), did_move.end(), 1));
+                r.moves += moved;
+                if (moved == 0)
+                    break;
+                any_bad = mark_bad();
+                if (m > best_min + 1e-3) {
+                    best_min = m;
+                    best_sweep = sweep;
+                } else if (sweep - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
+                    break; // with inverted elements left, three times the patience
+                }
+                if (progress && (sweep % 10) == 9)
+                    report(progress, MessageKind::info,
+                           "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " +
+                               std::to_string(m) + ", " + std::to_string(inv) + " inverted");
             }
-            if (progress && (sweep % 10) == 9)
-                report(progress, MessageKind::info,
-                       "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " +
-                           std::to_string(m) + ", " + std::to_string(inv) + " inverted");
-        }
+        };
+        polishing();
         summarize(r.min_quality_after, r.inverted_after);
         r.target_reached = r.min_quality_after >= opt_.target_quality;
         return r;

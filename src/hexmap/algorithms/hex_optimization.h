@@ -9,8 +9,9 @@
 /// inverted elements too). A move is kept only if it lowers that energy and does not lower the
 /// worst quality around the vertex, so the minimum scaled Jacobian never gets worse. Then
 /// polishing raises the worst quality around each vertex still below the target by direct
-/// search, and where that finds no move, by a small linear program on the vertex's position
-/// (Freitag and Plassmann's local untangling, on the scaled Jacobians linearised there).
+/// search, and (with `lp_moves`) where that finds no move for a vertex, by a small linear
+/// program on its position (Freitag and Plassmann's local untangling, on the scaled Jacobians
+/// linearised there).
 
 #include <vector>
 
@@ -35,6 +36,10 @@ struct HexOptimizationOptions {
     double initial_step = 0.25;
     /// With nothing inverted, stop after this many sweeps without the minimum gaining 1e-3.
     int patience = 15;
+    /// In polishing, a vertex that direct search cannot move tries the move that a small linear
+    /// program finds (Freitag and Plassmann's local untangling). Off by default: on bones it
+    /// untangles some meshes and leaves others worse, so improvement uses it in one last round.
+    bool lp_moves = false;
 };
 
 /// Outcome of optimize_hexes.

@@ -93,9 +93,9 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
 namespace {
 
 /// One round: boundary onto the surface, coverage relaxation, gap closing, optimisation, gap
-/// closing again with a second optimisation.
+/// closing again with a second optimisation; `lp_moves` for the optimiser's polishing.
 ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
-                            const ImproveOptions& options, const ProgressCallback& progress)
+                            bool lp_moves, const ImproveOptions& options, const ProgressCallback& progress)
 {
     if (!surface_nodes.empty() && surface_nodes.size() != mesh.points.size())
         throw InvalidInput("improvement: " + std::to_string(surface_nodes.size()) + " surface-node flags for " +
@@ -171,6 +171,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
     HexOptimizationOptions o;
     o.target_quality = options.target_min_sj;
     o.max_sweeps = options.max_sweeps;
+    o.lp_moves = lp_moves;
     r.optimization = optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
     // Optimisation slides boundary nodes off rims again: close the gaps once more and let the
     // optimiser tidy up after that.
@@ -219,7 +220,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                            std::to_string(options.restart_below_sj));
     if (!(options.gap_min_sj > 0 && options.gap_min_sj < 1))
         throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " + std::to_string(options.gap_min_sj));
-    ImproveResult r = improve_round(mesh, surface, surface_nodes, options, progress);
+    ImproveResult r = improve_round(mesh, surface, surface_nodes, false, options, progress);
     // Each round starts by putting the boundary back on the surface and spreading it, which
     // can undo some of what the round before reached: the best round is kept (fewest inverted
     // elements, then the highest minimum).
@@ -236,7 +237,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                         : "min scaled Jacobian " + std::to_string(best_r.min_sj_after) + " still below " +
                               std::to_string(options.restart_below_sj)) +
                    "; round " + std::to_string(k + 2));
-        const ImproveResult again = improve_round(mesh, surface, surface_nodes, options, progress);
+        const ImproveResult again = improve_round(mesh, surface, surface_nodes, false, options, progress);
         r.gap_moves += again.gap_moves;
         r.optimization.sweeps += again.optimization.sweeps;
         r.optimization.moves += again.optimization.moves;
@@ -252,6 +253,23 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             report(progress, MessageKind::info,
                    "improvement: round " + std::to_string(k + 2) + " gained nothing; no further rounds");
             break;
+        }
+    }
+    if (options.lp_round && best_r.inverted_after > 0) {
+        report(progress, MessageKind::info,
+               "improvement: " + std::to_string(best_r.inverted_after) +
+                   " element(s) still inverted; a last round with linear-programming moves");
+        mesh.points = best;
+        const ImproveResult again = improve_round(mesh, surface, surface_nodes, true, options, progress);
+        r.gap_moves += again.gap_moves;
+        r.optimization.sweeps += again.optimization.sweeps;
+        r.optimization.moves += again.optimization.moves;
+        ++r.rounds;
+        if (again.inverted_after < best_r.inverted_after ||
+            (again.inverted_after == best_r.inverted_after && again.min_sj_after > best_r.min_sj_after)) {
+            best = mesh.points;
+            best_r = again;
+            r.lp_round_kept = true;
         }
     }
     if (r.rounds > 1) {

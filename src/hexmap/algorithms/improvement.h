@@ -42,6 +42,11 @@ struct ImproveOptions {
     /// Rounds go on (see `restarts`) while the minimum scaled Jacobian is below this, [0, 1);
     /// 0: only while elements are inverted.
     double restart_below_sj = 0.0;
+    /// When the rounds end with elements still inverted, one more round from the best mesh in
+    /// which the optimiser's polishing also uses linear-programming moves
+    /// (HexOptimizationOptions::lp_moves); kept only if it is better (fewer inverted, then a
+    /// higher minimum), so no result gets worse.
+    bool lp_round = true;
 };
 
 /// Outcome of improve_mesh.
@@ -54,7 +59,8 @@ struct ImproveResult {
     bool goal_reached = false; ///< min_sj_after >= target_min_sj
     bool kept_input = false;   ///< the result was worse than the input, so the input was returned
     int gap_moves = 0;         ///< moves of gap closing (a node may move in several passes)
-    int rounds = 1;            ///< rounds run (1 + restarts used)
+    int rounds = 1;            ///< rounds run (1 + restarts used, + the linear-programming round)
+    bool lp_round_kept = false; ///< the linear-programming round was run and was better
     HexOptimizationResult optimization;
     int below_goal_count = 0;    ///< elements still below the goal
     std::vector<int> below_goal; ///< the worst of them (at most 100, worst first)
