@@ -298,9 +298,9 @@ TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
 }
 
-// A torus's template cannot take a ball's shape: blocks around the hole turn inside out once
-// the pillow layer is fitted. run-failed.json then lists the worst of them and where they are,
-// and --keep-failed writes the blocks as they were.
+// A torus's template cannot take a ball's shape: blocks around the hole turn inside out in
+// mapping. run-failed.json then lists the worst of them and where they are, and --keep-failed
+// writes the blocks as they were; mirrored, in the target's own frame.
 TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
 {
     const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
@@ -315,7 +315,7 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
     nlohmann::json failed;
     std::ifstream(out / "run-failed.json") >> failed;
-    ASSERT_TRUE(failed["failed_stage"] == "meshing" || failed["failed_stage"] == "mapping") << failed["failed_stage"];
+    ASSERT_EQ(failed["failed_stage"], "mapping");
     const auto count = failed["inverted_blocks"]["count"].get<std::size_t>();
     const auto& worst = failed["inverted_blocks"]["worst"];
     ASSERT_GT(count, 0u);
@@ -332,6 +332,24 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
         EXPECT_NEAR(hex_scaled_jacobian(hex::corners_of(kept.points, kept.blocks[id])), sj, 1e-9);
         EXPECT_EQ(w["centroid_mm"].size(), 3u);
     }
+    // The ball moved to x = 100 and mirrored across x for mapping: the blocks are reported where
+    // the ball is, not where its mirror image was.
+    TriangleSurface moved = test::make_ellipsoid(40, 40, 40);
+    for (Vec3& p : moved.points)
+        p.x() += 100;
+    io::write_stl(ball, moved);
+    r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
+               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x");
+    ASSERT_EQ(r.code, 6) << r.err;
+    std::ifstream(out / "run-failed.json") >> failed;
+    ASSERT_FALSE(failed["inverted_blocks"]["worst"].empty());
+    for (const auto& w : failed["inverted_blocks"]["worst"])
+        EXPECT_GT(w["centroid_mm"][0].get<double>(), 40.0);
+    const BlockStructure mirrored = io::read_blocks(out / "failed-blocks.vtk");
+    Vec3 mean = Vec3::Zero();
+    for (const Vec3& p : mirrored.points)
+        mean += p / static_cast<double>(mirrored.points.size());
+    EXPECT_NEAR(mean.x(), 100.0, 20.0);
 }
 
 // Pixel statistics of a PNG: (number of distinct grey levels, mean).

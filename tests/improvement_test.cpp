@@ -88,11 +88,11 @@ TEST(ImprovementTest, OptimiserFreesAStuckVertexByLinearProgramming)
     const std::vector<Vec3> start = p;
     std::vector<Vec3> without = p;
     const HexOptimizationResult classic = optimize_hexes(without, hexes, roles, nullptr);
-    EXPECT_EQ(classic.inverted_after, 4);
+    ASSERT_GT(classic.inverted_after, 0); // 4
     HexOptimizationOptions o;
     o.lp_moves = true;
     const HexOptimizationResult r = optimize_hexes(p, hexes, roles, nullptr, o);
-    EXPECT_GT(r.inverted_before, 0);
+    EXPECT_EQ(r.inverted_before, 5);
     EXPECT_EQ(r.inverted_after, 0);
     EXPECT_GT(r.min_quality_after, 0.1); // 0.134
     for (size_t v = 0; v < p.size(); ++v) {

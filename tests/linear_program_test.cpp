@@ -37,6 +37,7 @@ const std::vector<LpCase>& lp_cases()
          1.25,
          {1, 0, 1, 0}},
         {"no_constraints_zero_objective", {0, 0}, {}, {}, false, 0, {0, 0}},
+        {"no_constraints_unbounded", {1, 0}, {}, {}, true, 0, {}},
     };
     return cases;
 }
@@ -88,6 +89,8 @@ TEST(LinearProgram, pivot_limit_reports_not_optimal)
     EXPECT_FALSE(r.optimal);
     EXPECT_FALSE(r.unbounded);
     EXPECT_EQ(r.pivots, 1);
+    EXPECT_EQ(r.x, (std::vector<double>{0, 0})); // the origin unless optimal
+    EXPECT_EQ(r.value, 0.0);
 }
 
 TEST(LinearProgram, bad_input)
@@ -96,4 +99,7 @@ TEST(LinearProgram, bad_input)
     EXPECT_THROW(maximize_linear({1}, {{1}}, {-1}), InvalidInput);
     EXPECT_THROW(maximize_linear({1, 1}, {{1}}, {1}), InvalidInput);
     EXPECT_THROW(maximize_linear({1}, {{1}, {1}}, {1}), InvalidInput);
+    LinearProgramOptions o;
+    o.max_pivots = -1;
+    EXPECT_THROW(maximize_linear({1}, {{1}}, {1}, o), InvalidInput);
 }

@@ -147,7 +147,7 @@ TEST(OgridBlocksTest, DefaultSeedsGiveAboutTheElementCountOnAnyShape)
     o.elements = 2000;
     EXPECT_NEAR(static_cast<double>(element_count(make_ogrid_blocks(test::make_ellipsoid(20, 30, 25), o).seeds)),
                 2000.0, 0.25 * 2000.0);
-    // An element size is honoured: the longest chord edge over the size, plus one node.
+    // An element size is honoured: the seeds are those of seeds_from_element_size.
     o.element_size = 5;
     const BlockStructure sized = make_ogrid_blocks(test::make_ellipsoid(20, 30, 25), o);
     EXPECT_EQ(sized.seeds, seeds_from_element_size(sized, 5));

@@ -87,7 +87,8 @@ inline int default_improve_rounds() { return ImproveOptions{}.restarts + 1; }
 inline void add_improve_rounds(CLI::App* c, int& rounds)
 {
     c->add_option("--improve-rounds", rounds,
-                  "rounds of improvement at most; a round after the first starts from the best mesh so far "
+                  "rounds of improvement at most (besides the last one below); a round after the first starts "
+                  "from the best mesh so far "
                   "and runs only while elements are still inverted (in `run`, also while the minimum scaled "
                   "Jacobian is below --goal-min-sj); a round that gains nothing ends them; if elements are "
                   "still inverted then, one last round with linear-programming moves, kept if better")

@@ -93,7 +93,8 @@ int run_blocks(const BlocksArgs& a, const Console& con)
     con(MessageKind::stage, "write");
     io::write_blocks(a.output, blocks);
     if (!con.quiet) {
-        std::printf("template      %zu blocks (%s), %lld elements from its seeds, min scaled Jacobian %.3f, %zu inverted\n",
+        std::printf("template      %zu blocks (%s), %lld elements from its seeds (before any pillow layer that meshing "
+                    "adds), min scaled Jacobian %.3f, %zu inverted\n",
                     blocks.blocks.size(), a.kind.c_str(), element_count(blocks.seeds), min_sj, inverted);
         if (!detail.empty())
             std::printf("              %s\n", detail.c_str());

@@ -250,6 +250,7 @@ int run_improve(const ImproveArgs& a, const Console& con)
                               {"elements_below_goal_count", r.below_goal_count},
                               {"worst_elements_below_goal", r.below_goal},
                               {"rounds", r.rounds},
+                              {"lp_round_kept", r.lp_round_kept},
                               {"seconds", t}});
     if (!con.quiet) {
         std::printf("improvement %.3f s, goal min SJ %.2f %s\n", t, a.target_min_sj, r.goal_reached ? "reached" : "NOT reached");

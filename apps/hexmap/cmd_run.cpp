@@ -92,7 +92,7 @@ struct RunArgs {
     double target_min_sj = 0.5, goal_min_sj = 0.3;
     int improve_rounds = default_improve_rounds();
     bool no_figures = false, force = false, reduced = false, no_morph = false;
-    bool keep_failed = false; ///< a run that fails at improvement writes failed-mesh.vtu, failed-blocks.vtk
+    bool keep_failed = false; ///< a failed run writes failed-mesh.vtu and failed-blocks.vtk (or the inverted blocks)
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
 
@@ -109,7 +109,8 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
                                : std::string("the template's own seeds"))
       << ", " << a.mode << " registration" << (a.no_morph ? ", no morph" : "")
       << (a.mirror.empty() ? "" : ", target mirrored in " + a.mirror) << ", improvement aiming at min SJ "
-      << a.target_min_sj << " in at most " << a.improve_rounds << " round(s)\n";
+      << a.target_min_sj << " in at most " << a.improve_rounds
+      << " round(s) (and one with linear-programming moves if elements stay inverted)\n";
     o << "- hexmap " << hexmap::version << ", lengths in mm\n\n";
     o << "## Verdict\n\n";
     if (verdict.empty())
@@ -239,6 +240,7 @@ int run_run(const RunArgs& a, const Console& con)
             r = run_pipeline(blocks, &tsurf, transformed(target, mirror_transform(axis)), po, con.callback());
             mirror_hexes(r.map.blocks.points, r.map.blocks.blocks, axis);
             mirror_hexes(r.mesh.mesh.points, r.mesh.mesh.elements, axis);
+            mirror_hexes(r.failed_blocks.points, r.failed_blocks.blocks, axis);
         }
     } catch (const InvalidInput& e) {
         return fail(invalid_input, "pipeline", e.what());
@@ -447,7 +449,7 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
     c->add_flag("--keep-failed", a->keep_failed,
                 "when elements stay inverted after improvement, write the mesh as failed-mesh.vtu (and "
-                "failed-blocks.vtk) for inspection, and when blocks invert in mapping, the mapped blocks as failed-blocks.vtk; run-failed.json lists the worst elements or the inverted blocks either way");
+                "failed-blocks.vtk) for inspection, and when blocks invert in mapping (or in the pillowed structure, whose block ids they then are), those blocks as failed-blocks.vtk; run-failed.json lists the worst elements or inverted blocks either way");
     c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
     c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");
     out.push_back({c, [a, &con] { return run_run(*a, con); }});

@@ -251,9 +251,18 @@ public:
         return false;
     }
 
+    // Two unit vectors spanning the surface's tangent plane at (the closest point to) x.
+    [[nodiscard]] std::pair<Vec3, Vec3> tangent_basis(const Vec3& x) const
+    {
+        const Vec3 n = surface_->triangle_unit_normal(surface_->closest_point(x).triangle);
+        const Vec3 t1 = n.unitOrthogonal();
+        return {t1, n.cross(t1)};
+    }
+
     // Direct search on the worst scaled Jacobian around v (compass directions, for a surface
     // vertex in its tangent plane and put back on the surface, steps from a quarter of the
-    // move scale down to 1/128 of it); true if the worst rose.
+    // move scale down to 1/128 of it); true if the worst rose. Where it finds no move, with
+    // lp_moves, lp_move; true if that moved v.
     bool polish(int v)
     {
         if (role(v) == VertexRole::fixed || incident_[v].empty())
@@ -269,8 +278,7 @@ public:
         const Vec3 x0 = pts_[v];
         std::vector<Vec3> dirs;
         if (role(v) == VertexRole::on_surface) {
-            const Vec3 n = surface_->triangle_unit_normal(surface_->closest_point(x0).triangle);
-            const Vec3 t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+            const auto [t1, t2] = tangent_basis(x0);
             for (double a = 0; a < 2 * std::numbers::pi - 1e-9; a += std::numbers::pi / 4)
                 dirs.push_back(std::cos(a) * t1 + std::sin(a) * t2);
         } else {
@@ -318,18 +326,20 @@ public:
         }
     }
 
-    // Local untangling by linear programming (Freitag and Plassmann 2000): the move of v within
-    // half its move scale (in its tangent plane for a surface vertex) that maximises the worst
-    // of the samples moving with it, those linearised at the current position; tried whole,
-    // half and a quarter way, put back on the surface. The samples that do not move with v stay
-    // as they are, so the worst around v cannot fall. True if the worst of the moving ones rose.
+    // Local untangling by linear programming (Freitag and Plassmann 2000): the move of v by at
+    // most half its move scale along each axis (along two tangent directions for a surface
+    // vertex) that maximises the worst of the samples moving with it, those linearised at the
+    // current position; tried whole, half and a quarter way, put back on the surface, and kept
+    // where the worst of the moving samples rises most without more hexes around v inverted.
+    // The samples that do not move with v stay as they are, so the worst around v cannot fall.
+    // True if v moved.
     bool lp_move(int v, double scale)
     {
         const Vec3 x0 = pts_[v];
         std::vector<Vec3> dirs;
         if (role(v) == VertexRole::on_surface) {
-            const Vec3 n = surface_->triangle_unit_normal(surface_->closest_point(x0).triangle);
-            dirs = {n.unitOrthogonal(), n.cross(n.unitOrthogonal())};
+            const auto [t1, t2] = tangent_basis(x0);
+            dirs = {t1, t2};
         } else {
             dirs = {Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ()};
         }
@@ -378,11 +388,18 @@ public:
         Vec3 dx = Vec3::Zero();
         for (size_t i = 0; i < nd; ++i)
             dx += (lp.x[2 * i] - lp.x[2 * i + 1]) * radius * dirs[i];
+        auto inverted_around = [&]() {
+            int n = 0;
+            for (int e : incident_[v])
+                n += hex_min(e) <= 0;
+            return n;
+        };
+        const int inverted0 = inverted_around();
         double best = m0;
         Vec3 best_x = x0;
         for (double f : {1.0, 0.5, 0.25}) {
             double e1 = 0, w1 = 0;
-            if (!trial(v, x0 + f * dx, e1, w1))
+            if (!trial(v, x0 + f * dx, e1, w1) || inverted_around() > inverted0)
                 continue;
             moving_samples(v, qp);
             const double m1 = *std::min_element(qp.begin(), qp.end());
@@ -479,35 +496,32 @@ public:
         // Polishing: direct search on the worst element around each vertex still below the
         // target, while the minimum keeps rising (with lp_moves, a vertex that direct search
         // cannot move tries its linear program).
-        auto polishing = [&]() {
-            best_min = m;
-            best_sweep = 0;
-            for (int sweep = 0; sweep < opt_.max_sweeps && any_bad; ++sweep, ++r.sweeps) {
-                std::vector<char> did_move(pts_.size(), 0);
-                for (const std::vector<int>& group : colour_groups_)
-                    tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
-                        const int v = group[i];
-                        if (active[v])
-                            did_move[v] = polish(v) ? 1 : 0;
-                    });
-                const int moved = static_cast<int>(std::count(did_move.begin(), did_move.end(), 1));
-                r.moves += moved;
-                if (moved == 0)
-                    break;
-                any_bad = mark_bad();
-                if (m > best_min + 1e-3) {
-                    best_min = m;
-                    best_sweep = sweep;
-                } else if (sweep - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
-                    break; // with inverted elements left, three times the patience
-                }
-                if (progress && (sweep % 10) == 9)
-                    report(progress, MessageKind::info,
-                           "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " +
-                               std::to_string(m) + ", " + std::to_string(inv) + " inverted");
+        best_min = m;
+        best_sweep = 0;
+        for (int sweep = 0; sweep < opt_.max_sweeps && any_bad; ++sweep, ++r.sweeps) {
+            std::vector<char> did_move(pts_.size(), 0);
+            for (const std::vector<int>& group : colour_groups_)
+                tbb::parallel_for(size_t(0), group.size(), [&](size_t i) {
+                    const int v = group[i];
+                    if (active[v])
+                        did_move[v] = polish(v) ? 1 : 0;
+                });
+            const int moved = static_cast<int>(std::count(did_move.begin(), did_move.end(), 1));
+            r.moves += moved;
+            if (moved == 0)
+                break;
+            any_bad = mark_bad();
+            if (m > best_min + 1e-3) {
+                best_min = m;
+                best_sweep = sweep;
+            } else if (sweep - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
+                break; // with inverted elements left, three times the patience
             }
-        };
-        polishing();
+            if (progress && (sweep % 10) == 9)
+                report(progress, MessageKind::info,
+                       "polishing sweep " + std::to_string(sweep + 1) + ": min scaled Jacobian " + std::to_string(m) +
+                           ", " + std::to_string(inv) + " inverted");
+        }
         summarize(r.min_quality_after, r.inverted_after);
         r.target_reached = r.min_quality_after >= opt_.target_quality;
         return r;

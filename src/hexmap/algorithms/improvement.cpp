@@ -229,6 +229,16 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     auto short_of_goal = [&](const ImproveResult& x) {
         return x.inverted_after > 0 || x.min_sj_after < options.restart_below_sj;
     };
+    auto better = [](const ImproveResult& x, const ImproveResult& than) {
+        return x.inverted_after < than.inverted_after ||
+               (x.inverted_after == than.inverted_after && x.min_sj_after > than.min_sj_after);
+    };
+    auto add_round = [&r](const ImproveResult& x) {
+        r.gap_moves += x.gap_moves;
+        r.optimization.sweeps += x.optimization.sweeps;
+        r.optimization.moves += x.optimization.moves;
+        ++r.rounds;
+    };
     for (int k = 0; k < options.restarts && short_of_goal(best_r); ++k) {
         report(progress, MessageKind::info,
                "improvement: " +
@@ -238,12 +248,8 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                               std::to_string(options.restart_below_sj)) +
                    "; round " + std::to_string(k + 2));
         const ImproveResult again = improve_round(mesh, surface, surface_nodes, false, options, progress);
-        r.gap_moves += again.gap_moves;
-        r.optimization.sweeps += again.optimization.sweeps;
-        r.optimization.moves += again.optimization.moves;
-        ++r.rounds;
-        if (again.inverted_after < best_r.inverted_after ||
-            (again.inverted_after == best_r.inverted_after && again.min_sj_after > best_r.min_sj_after)) {
+        add_round(again);
+        if (better(again, best_r)) {
             best = mesh.points;
             best_r = again;
         } else {
@@ -261,12 +267,8 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                    " element(s) still inverted; a last round with linear-programming moves");
         mesh.points = best;
         const ImproveResult again = improve_round(mesh, surface, surface_nodes, true, options, progress);
-        r.gap_moves += again.gap_moves;
-        r.optimization.sweeps += again.optimization.sweeps;
-        r.optimization.moves += again.optimization.moves;
-        ++r.rounds;
-        if (again.inverted_after < best_r.inverted_after ||
-            (again.inverted_after == best_r.inverted_after && again.min_sj_after > best_r.min_sj_after)) {
+        add_round(again);
+        if (better(again, best_r)) {
             best = mesh.points;
             best_r = again;
             r.lp_round_kept = true;

@@ -1,6 +1,6 @@
 #include "hexmap/algorithms/linear_program.h"
 
-#include <cmath>
+#include <algorithm>
 #include <string>
 
 #include "hexmap/core/errors.h"
@@ -10,6 +10,8 @@ namespace hexmap {
 LinearProgramResult maximize_linear(const std::vector<double>& c, const std::vector<std::vector<double>>& a,
                                     const std::vector<double>& b, const LinearProgramOptions& options)
 {
+    if (options.max_pivots < 0 || !(options.epsilon >= 0))
+        throw InvalidInput("linear program: max_pivots must be >= 0 and epsilon >= 0");
     const size_t n = c.size(), m = a.size();
     if (b.size() != m)
         throw InvalidInput("linear program: " + std::to_string(m) + " rows but " + std::to_string(b.size()) +

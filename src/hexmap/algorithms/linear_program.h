@@ -11,8 +11,8 @@ namespace hexmap {
 
 /// Options of maximize_linear.
 struct LinearProgramOptions {
-    int max_pivots = 500;  ///< give up (not optimal) after this many simplex pivots
-    double epsilon = 1e-10; ///< coefficients within this of zero count as zero; scale rows to about 1
+    int max_pivots = 500;  ///< give up (not optimal, x the origin) after this many pivots, >= 0
+    double epsilon = 1e-10; ///< coefficients within this of zero count as zero (>= 0); scale rows to about 1
 };
 
 /// Outcome of maximize_linear.
@@ -21,13 +21,14 @@ struct LinearProgramResult {
     bool unbounded = false; ///< c.x grows without bound on the feasible set
     std::vector<double> x;  ///< the solution (the origin unless optimal)
     double value = 0;       ///< c.x at x
-    int pivots = 0;
+    int pivots = 0;         ///< simplex pivots done
 };
 
 /// Maximises c.x subject to A x <= b and x >= 0, for b >= 0 (so that x = 0 is feasible), by the
 /// simplex method from the slack basis with Bland's rule (no cycling). `a` has one row per
 /// constraint, each of c.size() entries. Deterministic.
-/// \throw InvalidInput if the sizes disagree or an entry of b is negative.
+/// \throw InvalidInput if the sizes disagree, an entry of b is negative or an option is out of
+/// range.
 LinearProgramResult maximize_linear(const std::vector<double>& c, const std::vector<std::vector<double>>& a,
                                     const std::vector<double>& b, const LinearProgramOptions& options = {});
 
