@@ -61,6 +61,25 @@ HexMesh tangled_box(unsigned seed, double amplitude)
     return m;
 }
 
+/// Elements with scaled Jacobian <= 0.
+int inverted_count(const HexMesh& m)
+{
+    return static_cast<int>(std::count_if(m.elements.begin(), m.elements.end(), [&](const Hex& h) {
+        return hex_scaled_jacobian(hex::corners_of(m.points, h)) <= 0;
+    }));
+}
+
+/// Options too small for one round to untangle tangled_box(777, 1.8): one sweep, no restarts,
+/// no linear-programming round.
+ImproveOptions one_sweep_options()
+{
+    ImproveOptions o;
+    o.max_sweeps = 1;
+    o.restarts = 0;
+    o.lp_round = false;
+    return o;
+}
+
 // Eight hexes around one free vertex, the other 26 fixed: a tangle (5 hexes inverted) that the
 // gradient and compass moves alone leave with 4 inverted (minimum -0.047), each of their moves
 // lowering some corner, while the vertex's own linear program finds where all are positive.
@@ -125,10 +144,7 @@ TEST(ImprovementTest, LastRoundWithLinearProgrammingIsKeptOnlyWhenBetter)
     const TriangleSurface cube = cube_surface();
     const SurfaceIndex idx(cube);
     const HexMesh tangled = tangled_box(777, 1.8);
-    ImproveOptions o;
-    o.max_sweeps = 1;
-    o.restarts = 0;
-    o.lp_round = false;
+    ImproveOptions o = one_sweep_options();
     HexMesh without = tangled;
     const ImproveResult r0 = improve_mesh(without, idx, {}, o);
     ASSERT_GT(r0.inverted_after, 0);
@@ -138,9 +154,7 @@ TEST(ImprovementTest, LastRoundWithLinearProgrammingIsKeptOnlyWhenBetter)
     EXPECT_EQ(r1.rounds, 2);
     EXPECT_TRUE(r1.lp_round_kept);
     EXPECT_LT(r1.inverted_after, r0.inverted_after);
-    EXPECT_EQ(r1.inverted_after, static_cast<int>(std::count_if(with.elements.begin(), with.elements.end(), [&](const Hex& h) {
-                  return hex_scaled_jacobian(hex::corners_of(with.points, h)) <= 0;
-              })));
+    EXPECT_EQ(r1.inverted_after, inverted_count(with));
     HexMesh good = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
     const ImproveResult g = improve_mesh(good, idx, {}, o);
     EXPECT_EQ(g.rounds, 1);
@@ -154,10 +168,7 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
     const TriangleSurface cube = cube_surface();
     const SurfaceIndex idx(cube);
     const HexMesh tangled = tangled_box(777, 1.8);
-    ImproveOptions o;
-    o.max_sweeps = 1;
-    o.restarts = 0;
-    o.lp_round = false; // the rounds alone (the last round is tested below)
+    ImproveOptions o = one_sweep_options(); // the rounds alone (the last round is tested above)
     HexMesh one = tangled;
     const ImproveResult r1 = improve_mesh(one, idx, {}, o);
     ASSERT_GT(r1.inverted_after, 0) << "one sweep should not untangle this mesh";
@@ -167,9 +178,7 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
     const ImproveResult r2 = improve_mesh(more, idx, {}, o);
     EXPECT_GT(r2.rounds, 1);
     EXPECT_LE(r2.inverted_after, r1.inverted_after);
-    EXPECT_EQ(r2.inverted_after, static_cast<int>(std::count_if(more.elements.begin(), more.elements.end(), [&](const Hex& h) {
-                  return hex_scaled_jacobian(hex::corners_of(more.points, h)) <= 0;
-              })));
+    EXPECT_EQ(r2.inverted_after, inverted_count(more));
     EXPECT_LE(r2.rounds, 7);
     // Asked to go on while the minimum is below a level this budget cannot reach, rounds go on
     // past validity until one gains nothing; the result is still the best of them.

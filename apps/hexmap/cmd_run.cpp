@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/mirror.h"
 #include "hexmap/algorithms/pipeline.h"
 #include "hexmap/algorithms/quality.h"
@@ -253,16 +254,13 @@ int run_run(const RunArgs& a, const Console& con)
         // Which blocks turned inside out, and where (the worst 100; on request the blocks
         // themselves).
         const BlockStructure& fb = r.failed_blocks;
-        std::vector<std::pair<double, size_t>> bad;
-        for (size_t id = 0; id < fb.blocks.size(); ++id) {
-            const double sj = hex_scaled_jacobian(hex::corners_of(fb.points, fb.blocks[id]));
-            if (sj <= 0)
-                bad.emplace_back(sj, id);
-        }
+        std::vector<std::pair<double, int>> bad;
+        for (int id : blocks_below(fb.points, fb.blocks, 0.0))
+            bad.emplace_back(hex_scaled_jacobian(hex::corners_of(fb.points, fb.blocks[static_cast<size_t>(id)])), id);
         std::sort(bad.begin(), bad.end());
         json blocks_json = json::array();
         for (size_t k = 0; k < std::min<size_t>(bad.size(), 100); ++k) {
-            const hex::Corners c = hex::corners_of(fb.points, fb.blocks[bad[k].second]);
+            const hex::Corners c = hex::corners_of(fb.points, fb.blocks[static_cast<size_t>(bad[k].second)]);
             Vec3 centre = Vec3::Zero();
             for (const Vec3& p : c)
                 centre += p / 8.0;
