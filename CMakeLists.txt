@@ -65,6 +65,9 @@ add_library(hexmap
   src/hexmap/algorithms/meshing.cpp
   src/hexmap/algorithms/quality.cpp
   src/hexmap/algorithms/fidelity.cpp
+  src/hexmap/algorithms/correspondence.cpp
+  src/hexmap/algorithms/carried_mesh.cpp
+  src/hexmap/algorithms/surface_registration.cpp
   src/hexmap/algorithms/improvement.cpp
   src/hexmap/algorithms/pipeline.cpp
   src/hexmap/algorithms/mirror.cpp
@@ -99,7 +102,8 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_map.cpp
   apps/hexmap/cmd_mesh.cpp
   apps/hexmap/cmd_blocks.cpp
-  apps/hexmap/cmd_run.cpp)
+  apps/hexmap/cmd_run.cpp
+  apps/hexmap/cmd_correspondence.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap hexmap::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_cli)

@@ -185,11 +185,14 @@ json quality_json(const QualitySummary& q)
             {"worst", worst}};
 }
 
+json distance_json(const DistanceStats& s)
+{
+    return {{"mean_mm", s.mean}, {"p95_mm", s.p95}, {"max_mm", s.max}, {"samples", s.samples}};
+}
+
 json fidelity_json(const SurfaceFidelity& f)
 {
-    auto d = [](const DistanceStats& s) {
-        return json{{"mean_mm", s.mean}, {"p95_mm", s.p95}, {"max_mm", s.max}, {"samples", s.samples}};
-    };
+    const auto d = distance_json;
     return {{"mesh_to_surface", d(f.mesh_to_surface)},
             {"surface_to_mesh", d(f.surface_to_mesh)},
             {"surface_to_mesh_by_area",

@@ -62,6 +62,7 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
 void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_correspondence_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()
@@ -121,6 +122,8 @@ BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size,
 
 /// JSON of a quality summary (without the per-element vector).
 json quality_json(const QualitySummary& q);
+/// JSON of distance statistics (mm).
+json distance_json(const DistanceStats& s);
 /// JSON of a surface fidelity.
 json fidelity_json(const SurfaceFidelity& f);
 /// Human-readable lines of a quality summary, in columns (one column per summary).

@@ -120,6 +120,7 @@ int run_mesh(const MeshArgs& a, const Console& con)
                                  {"kept_input", ir.kept_input},
                                  {"sweeps", ir.optimization.sweeps},
                                  {"moves", ir.optimization.moves},
+                                 {"boundary_slide", distance_json(ir.boundary_slide)},
                                  {"elements_below_goal_count", ir.below_goal_count},
                                  {"worst_elements_below_goal", ir.below_goal}};
     }

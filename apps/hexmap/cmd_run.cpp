@@ -93,6 +93,7 @@ struct RunArgs {
     double target_min_sj = 0.5, goal_min_sj = 0.3;
     int improve_rounds = default_improve_rounds();
     bool no_figures = false, force = false, reduced = false, no_morph = false;
+    std::string placement = "blocks"; ///< "blocks" or "carried" (NodePlacement)
     bool keep_failed = false; ///< a failed run writes failed-mesh.vtu and failed-blocks.vtk (or the inverted blocks)
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
@@ -108,7 +109,8 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
       << (a.element_size > 0   ? "element size " + std::to_string(a.element_size) + " mm"
           : a.elements > 0     ? "about " + std::to_string(a.elements) + " elements"
                                : std::string("the template's own seeds"))
-      << ", " << a.mode << " registration" << (a.no_morph ? ", no morph" : "")
+      << ", " << a.mode << " registration" << (a.no_morph ? ", no morph" : "") << ", nodes placed by "
+      << (r.placement == NodePlacement::carried ? "carrying the template's mesh" : "meshing the mapped blocks")
       << (a.mirror.empty() ? "" : ", target mirrored in " + a.mirror) << ", improvement aiming at min SJ "
       << a.target_min_sj << " in at most " << a.improve_rounds
       << " round(s) (and one with linear-programming moves if elements stay inverted)\n";
@@ -230,6 +232,7 @@ int run_run(const RunArgs& a, const Console& con)
     po.improve.target_min_sj = a.target_min_sj;
     po.improve.restarts = a.improve_rounds - 1;
     po.improve.restart_below_sj = std::min(a.goal_min_sj, a.target_min_sj); // rounds also go on below the goal
+    po.placement = a.placement == "carried" ? NodePlacement::carried : NodePlacement::blocks;
     PipelineResult r;
     try {
         if (a.mirror.empty()) {
@@ -241,6 +244,8 @@ int run_run(const RunArgs& a, const Console& con)
             r = run_pipeline(blocks, &tsurf, transformed(target, mirror_transform(axis)), po, con.callback());
             mirror_hexes(r.map.blocks.points, r.map.blocks.blocks, axis);
             mirror_hexes(r.mesh.mesh.points, r.mesh.mesh.elements, axis);
+            for (Vec3& p : r.mapped_nodes)
+                p = mirror_transform(axis).apply(p);
             mirror_hexes(r.failed_blocks.points, r.failed_blocks.blocks, axis);
         }
     } catch (const InvalidInput& e) {
@@ -320,6 +325,7 @@ int run_run(const RunArgs& a, const Console& con)
                                                                         : "the template's own"},
                          {"mode", a.mode},
                          {"morph", !a.no_morph},
+                         {"placement", a.placement},
                          {"mirror_target", a.mirror.empty() ? json(nullptr) : json(a.mirror)},
                          {"target_min_sj", a.target_min_sj},
                          {"goal_min_sj", a.goal_min_sj},
@@ -337,6 +343,27 @@ int run_run(const RunArgs& a, const Console& con)
                         {"pillow_layer_added", r.pillowed}};
     report["nodes"] = r.mesh.mesh.points.size();
     report["elements"] = r.mesh.mesh.elements.size();
+    {
+        json placement = {{"method", r.placement == NodePlacement::carried ? "carried" : "blocks"}};
+        if (r.placement == NodePlacement::carried) {
+            const SurfaceRegistrationResult& sr = r.surface_registration;
+            placement["surface_registration"] = {{"rms_before_mm", sr.rms_before},
+                                                 {"rms_after_mm", sr.rms_after},
+                                                 {"backward_rms_after_mm", sr.backward_rms_after},
+                                                 {"graph_nodes", sr.field.nodes.size()},
+                                                 {"samples", sr.samples},
+                                                 {"target_samples", sr.target_samples},
+                                                 {"iterations", sr.iterations}};
+            placement["boundary_residual"] = distance_json(r.carried_residual);
+            placement["far_side_projections"] = r.carried_far_side_hits;
+        }
+        report["node_placement"] = placement;
+    }
+    report["improvement"] = {{"rounds", r.improvement.rounds},
+                             {"kept_input", r.improvement.kept_input},
+                             {"lp_round_kept", r.improvement.lp_round_kept},
+                             {"gap_moves", r.improvement.gap_moves},
+                             {"boundary_slide", distance_json(r.improvement.boundary_slide)}};
     report["quality_meshed"] = quality_json(r.quality_meshed);
     report["quality_improved"] = quality_json(r.quality_improved);
     report["fidelity"] = fidelity_json(r.fidelity);
@@ -351,8 +378,16 @@ int run_run(const RunArgs& a, const Console& con)
     io::MeshWriteOptions wo;
     wo.fe.reduced_integration = a.reduced;
     wo.fe.surface_nodes = r.mesh.surface_node;
-    io::write_hex_mesh(stage_dir / "mesh.vtu", r.mesh.mesh, wo);
     io::write_hex_mesh(stage_dir / "mesh.inp", r.mesh.mesh, wo);
+    {
+        // How far improvement moved each node from where mapping put it (mirroring keeps distances).
+        io::CellArray moved{"moved_by_improvement_mm", 1, {}};
+        for (size_t i = 0; i < r.mesh.mesh.points.size() && i < r.mapped_nodes.size(); ++i)
+            moved.values.push_back((r.mesh.mesh.points[i] - r.mapped_nodes[i]).norm());
+        if (moved.values.size() == r.mesh.mesh.points.size())
+            wo.point_data.push_back(std::move(moved));
+    }
+    io::write_hex_mesh(stage_dir / "mesh.vtu", r.mesh.mesh, wo);
     write_json(stage_dir / "report.json", report);
     {
         std::ofstream md(stage_dir / "report.md");
@@ -444,6 +479,13 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_flag("--no-morph", a->no_morph,
                 "after registration, go straight to the enclose and normal mapping steps (default: first deform the "
                 "template surface smoothly onto the target, carrying the blocks along)");
+    c->add_option("--placement", a->placement,
+                  "where the mesh nodes come from: `blocks`, the mapped blocks meshed on the target; `carried`, "
+                  "the template meshed on its own surface and carried onto the target by a non-rigid surface "
+                  "registration, so that node i lands nearer the same anatomical point on every subject (better "
+                  "correspondence on phalanges; on femurs its meshes are poorer)")
+        ->check(CLI::IsMember({"blocks", "carried"}))
+        ->capture_default_str();
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
     c->add_flag("--keep-failed", a->keep_failed,
                 "when elements stay inverted after improvement, write the mesh as failed-mesh.vtu (and "

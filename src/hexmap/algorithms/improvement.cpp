@@ -220,6 +220,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                            std::to_string(options.restart_below_sj));
     if (!(options.gap_min_sj > 0 && options.gap_min_sj < 1))
         throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " + std::to_string(options.gap_min_sj));
+    const std::vector<Vec3> given = mesh.points;
     ImproveResult r = improve_round(mesh, surface, surface_nodes, false, options, progress);
     // Each round starts by putting the boundary back on the surface and spreading it, which
     // can undo some of what the round before reached: the best round is kept (fewest inverted
@@ -286,6 +287,14 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         r.below_goal_count = best_r.below_goal_count;
         r.below_goal = best_r.below_goal;
     }
+    const std::vector<char> on = surface_nodes.empty()
+                                     ? hex_topology(mesh.elements, static_cast<int>(mesh.points.size())).is_exterior
+                                     : surface_nodes;
+    std::vector<double> slide;
+    for (size_t i = 0; i < on.size(); ++i)
+        if (on[i])
+            slide.push_back((mesh.points[i] - given[i]).norm());
+    r.boundary_slide = distance_stats(std::move(slide));
     return r;
 }
 

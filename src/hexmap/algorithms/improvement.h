@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "hexmap/algorithms/fidelity.h"
 #include "hexmap/algorithms/hex_optimization.h"
 #include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/blocks.h"
@@ -62,6 +63,9 @@ struct ImproveResult {
     int rounds = 1;            ///< rounds run (1 + restarts used, + the linear-programming round)
     bool lp_round_kept = false; ///< the linear-programming round was run and was better
     HexOptimizationResult optimization;
+    /// mm, how far the surface nodes moved from where they were given (along the surface, as a
+    /// straight distance): what improvement did to where mapping put them
+    DistanceStats boundary_slide;
     int below_goal_count = 0;    ///< elements still below the goal
     std::vector<int> below_goal; ///< the worst of them (at most 100, worst first)
 };

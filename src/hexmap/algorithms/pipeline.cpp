@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "hexmap/algorithms/block_templates.h"
+#include "hexmap/algorithms/morph.h"
 #include "hexmap/algorithms/seeding.h"
 
 namespace hexmap {
@@ -66,6 +67,7 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
         b.seeds = seeds_from_element_size(b, options.element_size);
     else if (options.elements > 0)
         b.seeds = r.pillowed ? seeds_for_pillowed_count(b, options.elements) : seeds_for_element_count(b, options.elements);
+    const std::vector<Seed> seeds = b.seeds; // before any pillow layer
     report(progress, MessageKind::info, "pillow need: " + std::to_string(need.blocks_with_two_exterior_faces) +
                                             " block(s) with two exterior faces, " + std::to_string(need.creases) + " of " +
                                             std::to_string(need.exterior_edges) + " exterior edges at creases; " +
@@ -82,13 +84,50 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
             return r;
         }
     }
-    r.mesh = mesh_blocks(b, &index, options.meshing, progress);
+    r.placement = NodePlacement::blocks;
+    if (options.placement == NodePlacement::carried && r.map.morphed && template_surface) {
+        // The template with the same seeds (and layer), on its own bone, carried onto this one.
+        BlockStructure tb{blocks.points, blocks.blocks, seeds};
+        const SurfaceIndex own(*template_surface);
+        bool usable = true;
+        if (r.pillowed) {
+            tb = pillow_blocks(tb);
+            usable = fit_blocks(tb, own, {}, progress).repair.inverted_after == 0;
+        }
+        if (usable) {
+            // A registration of its own, free of the blocks (which only need to stay valid):
+            // non-rigid, all the way onto the target.
+            const TriangleSurface source = transformed(*template_surface, r.map.registration.transform);
+            r.surface_registration = register_surface_nonrigid(source, index, options.surface_registration, progress);
+            report(progress, MessageKind::info,
+                   "non-rigid surface registration for the nodes: RMS " + std::to_string(r.surface_registration.rms_before) +
+                       " -> " + std::to_string(r.surface_registration.rms_after) + " mm (" +
+                       std::to_string(r.surface_registration.field.nodes.size()) + " nodes)");
+            CarryOptions co;
+            co.meshing = options.meshing;
+            CarriedMesh cm = carry_template_mesh(tb, own, r.map.registration.transform, r.surface_registration.field, index, co,
+                                                 progress);
+            r.mesh = std::move(cm.mesh);
+            r.carried_residual = cm.residual;
+            r.carried_far_side_hits = cm.far_side_hits;
+            r.placement = NodePlacement::carried;
+        } else {
+            report(progress, MessageKind::warning,
+                   "the pillowed template does not fit its own surface: meshing the mapped blocks instead");
+        }
+    }
+    if (r.placement == NodePlacement::blocks)
+        r.mesh = mesh_blocks(b, &index, options.meshing, progress);
+    r.mapped_nodes = r.mesh.mesh.points;
     lap("mesh");
     r.quality_meshed = summarize_quality(r.mesh.mesh);
     lap("quality");
 
     report(progress, MessageKind::stage, "improve");
-    r.improvement = improve_mesh(r.mesh.mesh, index, r.mesh.surface_node, options.improve, progress);
+    ImproveOptions io = options.improve;
+    if (r.placement == NodePlacement::carried)
+        io.coverage_passes = 0; // the field spread the nodes; relaxation would slide them off their anatomy
+    r.improvement = improve_mesh(r.mesh.mesh, index, r.mesh.surface_node, io, progress);
     lap("improve");
     r.quality_improved = summarize_quality(r.mesh.mesh);
     r.fidelity = surface_fidelity(r.mesh.mesh, index);

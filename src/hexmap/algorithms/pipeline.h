@@ -5,13 +5,25 @@
 #include <string>
 #include <vector>
 
+#include "hexmap/algorithms/carried_mesh.h"
 #include "hexmap/algorithms/fidelity.h"
 #include "hexmap/algorithms/improvement.h"
 #include "hexmap/algorithms/mapping.h"
 #include "hexmap/algorithms/meshing.h"
 #include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/surface_registration.h"
 
 namespace hexmap {
+
+/// Where the mesh's nodes come from.
+enum class NodePlacement {
+    /// The template meshed on its own surface and carried onto the target by the registration
+    /// and the morph (carried_mesh.h), so node i lands where its anatomy went; needs the morph
+    /// (else as `blocks`).
+    carried,
+    /// The mapped blocks meshed on the target: boundary nodes where the block faces meet it.
+    blocks,
+};
 
 /// Options of run_pipeline.
 struct PipelineOptions {
@@ -23,6 +35,14 @@ struct PipelineOptions {
     /// with a pillow layer fitted to its bone gets none.
     bool pillow = true;
     MeshingOptions meshing;
+    /// Default `blocks`: on femurs the carried meshes are poorer (a femur template onto the
+    /// MC22 and JIA left femurs: minimum scaled Jacobian 0.002, or an element left inverted).
+    /// With `carried`, improvement spreads no nodes over the surface (coverage_passes is set to
+    /// 0), since the field has spread them and relaxation would slide them off their anatomy.
+    NodePlacement placement = NodePlacement::blocks;
+    /// With NodePlacement::carried: the non-rigid registration of the template surface onto
+    /// the target whose field carries the nodes.
+    SurfaceRegistrationOptions surface_registration;
     ImproveOptions improve;
     double min_plausible_scale = 0.05; ///< registration scales outside [min, 1/min] are refused
     /// Registration residuals (RMS, either way) above this fraction of the target's diagonal are refused.
@@ -40,6 +60,15 @@ struct PipelineResult {
     MapResult map;               ///< mapped blocks (before pillowing) and mapping figures
     bool pillowed = false;       ///< a pillow layer was added
     MeshingResult mesh;          ///< the final mesh (improved)
+    NodePlacement placement = NodePlacement::blocks; ///< how the nodes were placed
+    /// With NodePlacement::carried: the boundary nodes' projection from where the field put
+    /// them onto the target (mm), and how many went along their normal to a wall's near side.
+    DistanceStats carried_residual;
+    SurfaceRegistrationResult surface_registration; ///< whose field carried the nodes
+    int carried_far_side_hits = 0;
+    /// Per node: where mapping put it before improvement (carried and projected, or meshed on
+    /// the mapped blocks), to tell how far improvement moved it.
+    std::vector<Vec3> mapped_nodes;
     QualitySummary quality_meshed;   ///< before improvement
     QualitySummary quality_improved; ///< after improvement
     ImproveResult improvement;

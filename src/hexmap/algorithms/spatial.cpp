@@ -61,6 +61,20 @@ int PointIndex::nearest(const Vec3& q, double* squared_distance) const
 
 const std::vector<Vec3>& PointIndex::points() const { return impl_->cloud.pts; }
 
+std::vector<std::pair<size_t, double>> PointIndex::nearest_k(const Vec3& q, size_t k) const
+{
+    k = std::min(k, impl_->cloud.pts.size());
+    std::vector<size_t> idx(k);
+    std::vector<double> d2(k);
+    nanoflann::KNNResultSet<double, size_t> rs(k);
+    rs.init(idx.data(), d2.data());
+    impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
+    std::vector<std::pair<size_t, double>> out(rs.size());
+    for (size_t i = 0; i < out.size(); ++i)
+        out[i] = {idx[i], d2[i]};
+    return out;
+}
+
 std::vector<std::pair<size_t, double>> PointIndex::within(const Vec3& q, double radius) const
 {
     std::vector<std::pair<size_t, double>> out;

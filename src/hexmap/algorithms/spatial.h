@@ -29,6 +29,9 @@ public:
     /// Index of the point nearest to `q`; its squared distance (mm^2) in `*squared_distance`.
     [[nodiscard]] int nearest(const Vec3& q, double* squared_distance = nullptr) const;
     [[nodiscard]] const std::vector<Vec3>& points() const;
+    /// Indices and squared distances (mm^2) of the `k` points nearest to `q` (all points when
+    /// there are fewer), nearest first.
+    [[nodiscard]] std::vector<std::pair<size_t, double>> nearest_k(const Vec3& q, size_t k) const;
     /// Indices and squared distances (mm^2) of the points within `radius` mm of `q`, nearest first.
     [[nodiscard]] std::vector<std::pair<size_t, double>> within(const Vec3& q, double radius) const;
 

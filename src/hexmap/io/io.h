@@ -34,7 +34,7 @@ TriangleSurface parse_surface(std::string_view bytes, std::string_view format, c
 /// \throw IoError on failure (no partial file is left).
 void write_stl(const std::filesystem::path& path, const TriangleSurface& surface);
 
-/// A cell-data array of a grid: `components` values per cell, row-major.
+/// A cell-data (or point-data) array of a grid: `components` values per cell (point), row-major.
 struct CellArray {
     std::string name;
     int components = 1;
@@ -46,6 +46,8 @@ struct HexGrid {
     std::vector<Vec3> points;
     std::vector<Hex> cells;             ///< VTK vertex order
     std::vector<CellArray> cell_data;   ///< every cell-data array of the file
+    /// Point-data arrays (one tuple per point): written, not read.
+    std::vector<CellArray> point_data;
 };
 
 /// Reads a hexahedral unstructured grid: `.vtk` (legacy, versions 2.0 to 5.1, ASCII or binary,

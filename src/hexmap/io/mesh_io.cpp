@@ -74,6 +74,7 @@ void write_hex_mesh(const std::filesystem::path& path, const HexMesh& mesh, cons
     }
     for (const CellArray& a : options.cell_data)
         g.cell_data.push_back(a);
+    g.point_data = options.point_data;
     write_hex_grid(path, g);
 }
 

@@ -20,6 +20,7 @@ HexMesh read_hex_mesh(const std::filesystem::path& path);
 struct MeshWriteOptions {
     FeExportOptions fe;                  ///< for .inp, .feb, .msh
     std::vector<CellArray> cell_data;    ///< extra cell arrays for .vtk / .vtu
+    std::vector<CellArray> point_data;   ///< point arrays (one tuple per node) for .vtk / .vtu
     bool quality_arrays = true;          ///< .vtk / .vtu: add `scaled_jacobian` per element
 };
 

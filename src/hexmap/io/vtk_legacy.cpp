@@ -585,16 +585,42 @@ std::string encode_name(const std::string& s, std::size_t index)
     return r;
 }
 
+/// Appends a CELL_DATA or POINT_DATA section of `arrays` (`tuples` each) as FIELD data.
+void append_field_data(std::string& out, const char* section, std::size_t tuples, const std::vector<CellArray>& arrays)
+{
+    if (arrays.empty())
+        return;
+    out += std::string(section) + " " + std::to_string(tuples) + "\n";
+    out += "FIELD FieldData " + std::to_string(arrays.size()) + "\n";
+    for (std::size_t k = 0; k < arrays.size(); ++k) {
+        const CellArray& a = arrays[k];
+        const bool as_int = write_as_int(a);
+        out += encode_name(a.name, k) + " " + std::to_string(a.components) + " " + std::to_string(tuples) +
+               (as_int ? " int\n" : " double\n");
+        const auto comps = static_cast<std::size_t>(a.components);
+        for (std::size_t i = 0; i < a.values.size(); ++i) {
+            if (as_int)
+                out += std::to_string(static_cast<long long>(a.values[i]));
+            else
+                append_double(out, a.values[i]);
+            out += (i + 1) % comps == 0 ? '\n' : ' ';
+        }
+    }
+}
+
 } // namespace
 
 void write_legacy_hex_grid_to(const std::filesystem::path& path, const HexGrid& grid, const std::string& name)
 {
-    for (const CellArray& a : grid.cell_data)
-        for (std::size_t i = 0; i < a.values.size(); ++i)
-            if (!std::isfinite(a.values[i]))
-                fail(name, "cannot write: cell array '" + a.name + "' has a non-finite value at cell " +
-                               std::to_string(i / static_cast<std::size_t>(a.components)) +
-                               " (legacy VTK readers cannot read it; use .vtu)");
+    for (const auto* arrays : {&grid.cell_data, &grid.point_data})
+        for (const CellArray& a : *arrays)
+            for (std::size_t i = 0; i < a.values.size(); ++i)
+                if (!std::isfinite(a.values[i]))
+                    fail(name, std::string("cannot write: ") + (arrays == &grid.cell_data ? "cell" : "point") +
+                                   " array '" + a.name + "' has a non-finite value at " +
+                                   (arrays == &grid.cell_data ? "cell " : "point ") +
+                                   std::to_string(i / static_cast<std::size_t>(a.components)) +
+                                   " (legacy VTK readers cannot read it; use .vtu)");
     std::string out;
     out.reserve(64 + grid.points.size() * 60 + grid.cells.size() * 80);
     out += "# vtk DataFile Version 4.2\nhexmap\nASCII\nDATASET UNSTRUCTURED_GRID\n";
@@ -617,24 +643,8 @@ void write_legacy_hex_grid_to(const std::filesystem::path& path, const HexGrid& 
     out += "CELL_TYPES " + std::to_string(grid.cells.size()) + "\n";
     for (std::size_t i = 0; i < grid.cells.size(); ++i)
         out += "12\n";
-    if (!grid.cell_data.empty()) {
-        out += "CELL_DATA " + std::to_string(grid.cells.size()) + "\n";
-        out += "FIELD FieldData " + std::to_string(grid.cell_data.size()) + "\n";
-        for (std::size_t k = 0; k < grid.cell_data.size(); ++k) {
-            const CellArray& a = grid.cell_data[k];
-            const bool as_int = write_as_int(a);
-            out += encode_name(a.name, k) + " " + std::to_string(a.components) + " " + std::to_string(grid.cells.size()) +
-                   (as_int ? " int\n" : " double\n");
-            const auto comps = static_cast<std::size_t>(a.components);
-            for (std::size_t i = 0; i < a.values.size(); ++i) {
-                if (as_int)
-                    out += std::to_string(static_cast<long long>(a.values[i]));
-                else
-                    append_double(out, a.values[i]);
-                out += (i + 1) % comps == 0 ? '\n' : ' ';
-            }
-        }
-    }
+    append_field_data(out, "CELL_DATA", grid.cells.size(), grid.cell_data);
+    append_field_data(out, "POINT_DATA", grid.points.size(), grid.point_data);
     std::ofstream o(path, std::ios::binary | std::ios::trunc);
     if (!o)
         fail(name, "cannot open for writing");

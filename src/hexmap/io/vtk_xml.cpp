@@ -9,6 +9,7 @@
 #include <vtkDataArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkIdList.h>
+#include <vtkPointData.h>
 #include <vtkIntArray.h>
 #include <vtkLogger.h>
 #include <vtkNew.h>
@@ -238,6 +239,31 @@ HexGrid read_vtu(const std::filesystem::path& path)
     return g;
 }
 
+namespace {
+
+/// Adds `arrays` (`tuples` each) to cell or point data.
+void add_arrays(vtkDataSetAttributes* data, const std::vector<CellArray>& arrays, std::size_t tuples)
+{
+    for (std::size_t k = 0; k < arrays.size(); ++k) {
+        const CellArray& a = arrays[k];
+        vtkSmartPointer<vtkDataArray> arr;
+        if (write_as_int(a))
+            arr = vtkSmartPointer<vtkIntArray>::New();
+        else
+            arr = vtkSmartPointer<vtkDoubleArray>::New();
+        arr->SetName(a.name.empty() ? ("unnamed_" + std::to_string(k)).c_str() : a.name.c_str());
+        arr->SetNumberOfComponents(a.components);
+        arr->SetNumberOfTuples(static_cast<vtkIdType>(tuples));
+        std::size_t v = 0;
+        for (vtkIdType t = 0; t < static_cast<vtkIdType>(tuples); ++t)
+            for (int comp = 0; comp < a.components; ++comp)
+                arr->SetComponent(t, comp, a.values[v++]);
+        data->AddArray(arr);
+    }
+}
+
+} // namespace
+
 void write_vtu_to(const std::filesystem::path& path, const HexGrid& grid, const std::string& name)
 {
     silence_vtk();
@@ -255,22 +281,8 @@ void write_vtu_to(const std::filesystem::path& path, const HexGrid& grid, const 
             ids[k] = h[k];
         ug->InsertNextCell(VTK_HEXAHEDRON, 8, ids);
     }
-    for (std::size_t k = 0; k < grid.cell_data.size(); ++k) {
-        const CellArray& a = grid.cell_data[k];
-        vtkSmartPointer<vtkDataArray> arr;
-        if (write_as_int(a))
-            arr = vtkSmartPointer<vtkIntArray>::New();
-        else
-            arr = vtkSmartPointer<vtkDoubleArray>::New();
-        arr->SetName(a.name.empty() ? ("unnamed_" + std::to_string(k)).c_str() : a.name.c_str());
-        arr->SetNumberOfComponents(a.components);
-        arr->SetNumberOfTuples(static_cast<vtkIdType>(grid.cells.size()));
-        std::size_t v = 0;
-        for (vtkIdType t = 0; t < static_cast<vtkIdType>(grid.cells.size()); ++t)
-            for (int comp = 0; comp < a.components; ++comp)
-                arr->SetComponent(t, comp, a.values[v++]);
-        ug->GetCellData()->AddArray(arr);
-    }
+    add_arrays(ug->GetCellData(), grid.cell_data, grid.cells.size());
+    add_arrays(ug->GetPointData(), grid.point_data, grid.points.size());
     vtkNew<vtkXMLUnstructuredGridWriter> writer;
     vtkNew<ErrorObserver> obs;
     writer->AddObserver(vtkCommand::ErrorEvent, obs);
