@@ -15,7 +15,7 @@ namespace {
 
 struct BlocksArgs {
     fs::path surface, output;
-    std::string kind = "ogrid";
+    std::string kind = "voxel";
     int slabs = 8;
     double element_size = 0;
     double block_size = 0;
@@ -90,6 +90,10 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         con(MessageKind::warning, "the template leaves part of " + a.surface.string() + " uncovered: the bone is up to " +
                                       format_mm(fit.surface_to_mesh.max) + " from the blocks (5% of the bone's size is " +
                                       format_mm(allowed) + "); a smaller --block-size follows thinner parts");
+    if (a.kind == "ogrid")
+        con(MessageKind::warning,
+            "O-grid templates (slabs of five blocks) leave inverted elements on femurs: an O-grid of TLEM2 left 2-5 "
+            "on each of six femurs, its own bone too; the voxel kind (the default) gave valid meshes on all of them");
     con(MessageKind::stage, "write");
     io::write_blocks(a.output, blocks);
     if (!con.quiet) {
@@ -113,8 +117,9 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
     CLI::App* c = app.add_subcommand("blocks", "make a building-block template for a bone that has none");
     c->add_option("surface", a->surface, "bone surface (.stl .obj .ply .vtk .vtp), mm")->required();
     c->add_option("--kind", a->kind,
-                 "box: one block; ogrid: slabs along the long axis, each a centre block and four around; "
-                 "voxel: cubes of --block-size inside the bone, with a pillow layer (any shape, follows holes wider than a block)")
+                 "voxel: cubes of --block-size inside the bone, with a pillow layer (any shape, follows holes wider than "
+                 "a block); box: one block; ogrid: slabs along the long axis, each a centre block and four around "
+                 "(leaves inverted elements on femurs)")
         ->check(CLI::IsMember({"box", "ogrid", "voxel"}))
         ->capture_default_str();
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();

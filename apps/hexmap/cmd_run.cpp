@@ -91,6 +91,7 @@ struct RunArgs {
     long long elements = 0;
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
+    double goal_fit_mean = 0.1, goal_fit_p99 = 1.0, goal_max_edge_ratio = 20; ///< mm, mm, dimensionless
     int improve_rounds = default_improve_rounds();
     bool no_figures = false, force = false, reduced = false, no_morph = false;
     std::string placement = "blocks"; ///< "blocks" or "carried" (NodePlacement)
@@ -309,12 +310,21 @@ int run_run(const RunArgs& a, const Console& con)
     if (r.fidelity.mesh_to_surface.max > 1e-3)
         verdict.push_back("a boundary node is " + std::to_string(r.fidelity.mesh_to_surface.max) +
                           " mm off the surface (> 0.001 mm)");
-    if (r.fidelity.surface_to_mesh.mean > 0.1)
-        verdict.push_back("mean distance from the surface to the mesh " + std::to_string(r.fidelity.surface_to_mesh.mean) +
-                          " mm > 0.1 mm");
-    if (r.fidelity.surface_to_mesh.max > 1.0)
-        verdict.push_back("largest distance from the surface to the mesh " + std::to_string(r.fidelity.surface_to_mesh.max) +
-                          " mm > 1 mm (the mesh misses part of the bone)");
+    // The fit is judged by area (triangle centroids weighing by their area), which does not
+    // depend on where a surface's vertices happen to lie (a stair-stepped segmentation puts
+    // them all on its steps); the per-vertex figures stay in the report.
+    const AreaDistanceStats& by_area = r.fidelity.surface_to_mesh_by_area;
+    if (by_area.mean > a.goal_fit_mean)
+        verdict.push_back("mean distance from the surface to the mesh, by area, " + std::to_string(by_area.mean) +
+                          " mm > " + format_mm(a.goal_fit_mean));
+    if (by_area.p99 > a.goal_fit_p99)
+        verdict.push_back("1% of the surface, by area, is more than " + std::to_string(by_area.p99) +
+                          " mm from the mesh (> " + format_mm(a.goal_fit_p99) + "; the mesh misses part of the bone)");
+    // A nearly collapsed element (an edge of 0.02 mm beside 4 mm ones) has a fine scaled
+    // Jacobian and is still useless for FE.
+    if (r.quality_improved.max_edge_ratio > a.goal_max_edge_ratio)
+        verdict.push_back("largest edge ratio " + std::to_string(r.quality_improved.max_edge_ratio) + " > " +
+                          std::to_string(a.goal_max_edge_ratio) + " (a nearly collapsed element)");
 
     const auto& reg = r.map.registration;
     report["mirror_target"] = a.mirror.empty() ? json(nullptr) : json(a.mirror);
@@ -329,6 +339,9 @@ int run_run(const RunArgs& a, const Console& con)
                          {"mirror_target", a.mirror.empty() ? json(nullptr) : json(a.mirror)},
                          {"target_min_sj", a.target_min_sj},
                          {"goal_min_sj", a.goal_min_sj},
+                         {"goal_fit_mean_mm", a.goal_fit_mean},
+                         {"goal_fit_p99_mm", a.goal_fit_p99},
+                         {"goal_max_edge_ratio", a.goal_max_edge_ratio},
                          {"improve_rounds", a.improve_rounds},
                          {"c3d8r", a.reduced}};
     report["registration"] = {{"mode", a.mode},
@@ -436,8 +449,10 @@ int run_run(const RunArgs& a, const Console& con)
                     total, wall, a.no_figures ? "" : ", figures", a.outdir.string().c_str(), a.no_figures ? "" : " figures/");
     }
     if (verdict.empty()) {
-        std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.4f, boundary on the surface, mesh covers the bone)\n",
-                    r.quality_improved.min_scaled_jacobian);
+        std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.4f, max edge ratio %.1f, boundary on the "
+                    "surface, mesh covers the bone: %.3f mm mean, 99%% within %.2f mm by area)\n",
+                    r.quality_improved.min_scaled_jacobian, r.quality_improved.max_edge_ratio,
+                    r.fidelity.surface_to_mesh_by_area.mean, r.fidelity.surface_to_mesh_by_area.p99);
     } else {
         std::printf("verdict: valid mesh (no inverted element), but goals missed:\n");
         for (const auto& v : verdict)
@@ -471,6 +486,18 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_option("--goal-min-sj", a->goal_min_sj,
                   "minimum scaled Jacobian the verdict asks for (below it: goal missed; rounds of improvement go on)")
         ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
+    c->add_option("--goal-fit-mean", a->goal_fit_mean,
+                  "mean distance (mm) from the surface to the mesh, by area, that the verdict allows")
+        ->check(positive())
+        ->capture_default_str();
+    c->add_option("--goal-fit-p99", a->goal_fit_p99,
+                  "distance (mm) from the mesh within which the verdict asks for 99% of the surface, by area")
+        ->check(positive())
+        ->capture_default_str();
+    c->add_option("--goal-max-edge-ratio", a->goal_max_edge_ratio,
+                  "largest edge ratio (longest over shortest edge of an element) the verdict allows")
+        ->check(CLI::Range(1.0, 1e9))
         ->capture_default_str();
     c->add_option("--mirror-target", a->mirror,
                   "mirror the target across this axis before mapping (a right-side template onto a left bone); "

@@ -43,6 +43,18 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
             return r;
         }
     }
+    if (r.map.morphed) {
+        const double diag = bounding_box(target).diagonal(), rms = r.map.morph.rms_after;
+        if (rms > options.max_morph_residual_fraction * diag) {
+            r.failed_stage = PipelineStage::registration;
+            r.failure = "the template does not fit this bone: after registration and morph its surface is still " +
+                        std::to_string(rms) + " mm (RMS, " + std::to_string(100 * rms / diag) +
+                        "% of the target's size) from the target, more than " +
+                        std::to_string(100 * options.max_morph_residual_fraction) +
+                        "%; use a template of this kind of bone";
+            return r;
+        }
+    }
     if (!r.map.inverted_blocks.empty()) {
         // Blocks that are only just flat may still mesh into elements that improvement can make
         // valid (it has many more nodes to move); blocks turned inside out cannot.

@@ -47,6 +47,11 @@ struct PipelineOptions {
     double min_plausible_scale = 0.05; ///< registration scales outside [min, 1/min] are refused
     /// Registration residuals (RMS, either way) above this fraction of the target's diagonal are refused.
     double max_residual_fraction = 0.1;
+    /// A morph that leaves the template surface this far (two-way RMS, fraction of the target's
+    /// diagonal) from the target means a template that does not fit the bone: the chain stops
+    /// at once rather than after minutes of improvement. (Good fits leave 0.4-1.5%: femurs
+    /// 0.4%, phalanges 0.5-0.9%, cervical vertebrae 1.1-1.5%.)
+    double max_morph_residual_fraction = 0.04;
     /// Mapped blocks with a scaled Jacobian in [-max_block_flatness, 0] are meshed all the same
     /// (the final check on the elements decides); below that the chain stops.
     double max_block_flatness = 0.05;
