@@ -13,12 +13,15 @@
 #include <vtkPNGReader.h>
 #include <vtkPointData.h>
 #include <vtkDataArray.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkXMLUnstructuredGridReader.h>
 
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/io/io.h"
 #include "hexmap/io/mesh_io.h"
 #include "hexmap/algorithms/block_templates.h"
 #include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/meshing.h"
 #include "fixtures.h"
 #include "test_data.h"
 
@@ -229,6 +232,50 @@ TEST_F(CliTest, BlocksWarnsWhenTheTemplateLeavesPartOfTheBoneOut)
     EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
 }
 
+// `correspondence` on two meshes of one template on surfaces with the same triangles: the table,
+// the JSON, the error as point data; surfaces that differ are refused with nothing written.
+TEST_F(CliTest, CorrespondenceMeasuresAndRefusesWhatCannotBeCompared)
+{
+    const TriangleSurface a = test::make_ellipsoid(6, 5, 4);
+    TriangleSurface b = a;
+    for (Vec3& p : b.points)
+        p += Vec3(0.5, 0, 0);
+    const SurfaceIndex ia(a);
+    const HexMesh m = mesh_blocks(test::blocks_on_ellipsoid(ia), &ia).mesh;
+    const fs::path sa = dir_ / "a.stl", sb = dir_ / "b.stl", other = dir_ / "other.stl", ma = dir_ / "a.vtu",
+                   out = dir_ / "err.vtu";
+    io::write_stl(sa, a);
+    io::write_stl(sb, b);
+    io::write_stl(other, test::make_ellipsoid(6, 5, 4, 30, 60));
+    io::write_hex_mesh(ma, m);
+    // Mesh A on both: node i of B stays where A's is, 0.5 mm from its right place on B.
+    Outcome r = hexmap("correspondence " + ma.string() + " " + sa.string() + " " + ma.string() + " " + sb.string() +
+                       " --json -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_NEAR(j["error"]["mean_mm"].get<double>(), 0.5, 1e-6);
+    EXPECT_NEAR(j["error"]["max_mm"].get<double>(), 0.5, 1e-6);
+    EXPECT_NE(r.err.find("is that mesh of this surface"), std::string::npos) << r.err; // mesh A is off surface B
+    vtkNew<vtkXMLUnstructuredGridReader> reader;
+    reader->SetFileName(out.string().c_str());
+    reader->Update();
+    vtkDataArray* e = reader->GetOutput()->GetPointData()->GetArray("correspondence_error");
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(e->GetNumberOfTuples(), static_cast<vtkIdType>(m.points.size()));
+    EXPECT_NE(reader->GetOutput()->GetPointData()->GetArray("correspondence_offset"), nullptr);
+    // Other triangles: no correspondence known, exit 4, no file.
+    const fs::path out2 = dir_ / "err2.vtu";
+    r = hexmap("correspondence " + ma.string() + " " + sa.string() + " " + ma.string() + " " + other.string() + " -o " +
+               out2.string());
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("differ"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out2));
+    r = hexmap("correspondence " + ma.string() + " " + sa.string() + " " + (dir_ / "missing.vtu").string() + " " +
+               sb.string());
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("missing.vtu"), std::string::npos) << r.err;
+}
+
 TEST_F(CliTest, RefusesToOverwriteWithoutForce)
 {
     const fs::path out = dir_ / "mapped.vtk";
@@ -310,6 +357,13 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     ASSERT_EQ(r.code, 0) << r.err;
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
                ball.string() + " -o " + out.string() + " --no-figures --keep-failed");
+    // A torus's template does not fit a ball: the run stops at once, saying so.
+    ASSERT_EQ(r.code, 5) << r.err;
+    EXPECT_NE(r.err.find("does not fit"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
+    // Let it go on (--max-misfit) to the mapping, which then fails on inverted blocks.
+    r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
+               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --max-misfit 100");
     ASSERT_EQ(r.code, 6) << r.err;
     EXPECT_NE(r.err.find("inverted"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
@@ -339,7 +393,7 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
         p.x() += 100;
     io::write_stl(ball, moved);
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
-               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x");
+               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100");
     ASSERT_EQ(r.code, 6) << r.err;
     std::ifstream(out / "run-failed.json") >> failed;
     ASSERT_FALSE(failed["inverted_blocks"]["worst"].empty());

@@ -726,7 +726,13 @@ TEST_F(IoTest, WrittenVtkIsLegacy42WithIntSeeds)
 /// Files hexmap writes, read by VTK's own readers.
 TEST_F(IoTest, VtkReadsWhatHexmapWrites)
 {
-    const HexGrid g = two_hexes();
+    HexGrid g = two_hexes();
+    CellArray along{"distance", 1, {}}, offset{"offset", 3, {}};
+    for (size_t i = 0; i < g.points.size(); ++i) {
+        along.values.push_back(0.5 * static_cast<double>(i));
+        offset.values.insert(offset.values.end(), {1.0, -2.0, static_cast<double>(i)});
+    }
+    g.point_data = {along, offset};
     const fs::path legacy = dir_ / "g.vtk";
     const fs::path xml = dir_ / "g.vtu";
     hexmap::io::write_hex_grid(legacy, g);
@@ -758,7 +764,17 @@ TEST_F(IoTest, VtkReadsWhatHexmapWrites)
         vtkDataArray* bid = ug->GetCellData()->GetArray("block_id");
         ASSERT_NE(bid, nullptr);
         EXPECT_EQ(bid->GetDataType(), VTK_INT);
+        vtkDataArray* d = ug->GetPointData()->GetArray("distance");
+        ASSERT_NE(d, nullptr);
+        EXPECT_EQ(d->GetNumberOfTuples(), 12);
+        EXPECT_EQ(d->GetComponent(7, 0), 3.5);
+        vtkDataArray* o = ug->GetPointData()->GetArray("offset");
+        ASSERT_NE(o, nullptr);
+        EXPECT_EQ(o->GetNumberOfComponents(), 3);
+        EXPECT_EQ(o->GetComponent(5, 2), 5.0);
     }
+    // hexmap reads its own legacy file back (point data and all).
+    EXPECT_EQ(hexmap::io::read_hex_grid(legacy).points.size(), 12u);
 }
 
 TEST_F(IoTest, WritersRejectBadInputAndLeaveNoFile)
@@ -769,6 +785,12 @@ TEST_F(IoTest, WritersRejectBadInputAndLeaveNoFile)
     g = two_hexes();
     g.cell_data[1].values.pop_back();
     expect_io_error([&] { hexmap::io::write_hex_grid(dir_ / "bad.vtu", g); }, {"bad.vtu: cannot write: cell array"});
+    g = two_hexes();
+    g.point_data.push_back({"short", 1, std::vector<double>(5, 1.0)});
+    expect_io_error([&] { hexmap::io::write_hex_grid(dir_ / "short.vtu", g); }, {"short.vtu: cannot write: point array 'short' has 5 values, 12 expected"});
+    expect_io_error([&] { hexmap::io::write_hex_grid(dir_ / "short.vtk", g); }, {"short.vtk: cannot write: point array"});
+    g.point_data.back() = {"none", 0, {}};
+    expect_io_error([&] { hexmap::io::write_hex_grid(dir_ / "zero.vtk", g); }, {"zero.vtk: cannot write: point array 'none' has 0 components"});
     g = two_hexes();
     g.cell_data[1].values[0] = std::numeric_limits<double>::infinity();
     expect_io_error([&] { hexmap::io::write_hex_grid(dir_ / "inf.vtk", g); }, {"inf.vtk: cannot write:", "non-finite"});

@@ -29,7 +29,7 @@ TriangleSurface read_raw_surface(const fs::path& p)
 
 int run_correspondence(const CorrespondenceArgs& a, const Console& con)
 {
-    if (!a.output.empty() && a.output.extension() != ".vtu" && a.output.extension() != ".vtk")
+    if (!a.output.empty() && !io::is_hex_grid_format(a.output))
         throw IoError(a.output.string() + ": the error field is written as .vtu or .vtk");
     check_outputs({a.output, a.report}, a.force);
     con(MessageKind::stage, "read");
@@ -43,21 +43,34 @@ int run_correspondence(const CorrespondenceArgs& a, const Console& con)
         throw InvalidInput(a.mesh_a.string() + ", " + a.mesh_b.string() + " on " + a.surface_a.string() + ", " +
                            a.surface_b.string() + ": " + e.what());
     }
-    // A mesh far from its surface is not of that bone: its nodes' places on it mean little.
+    // A mesh off its surface is not of that bone (or the surfaces were given the wrong way
+    // round): a mesh from `run` has its boundary nodes on the surface.
     const double diag = bounding_box(sa.points).diagonal();
-    if (r.max_locate_distance > 0.05 * diag)
-        con(MessageKind::warning, a.mesh_a.string() + ": a boundary node is " + format_mm(r.max_locate_distance) +
-                                      " from " + a.surface_a.string() + ": is that mesh of this surface?");
+    const std::pair<const fs::path*, double> located[2] = {{&a.mesh_a, r.max_locate_distance},
+                                                           {&a.mesh_b, r.max_locate_distance_b}};
+    for (size_t k = 0; k < 2; ++k)
+        if (located[k].second > 1e-3 * diag)
+            con(MessageKind::warning, located[k].first->string() + ": a boundary node is " +
+                                          format_mm(located[k].second) + " from " +
+                                          (k == 0 ? a.surface_a : a.surface_b).string() +
+                                          ": is that mesh of this surface (and are the surfaces in order)?");
     json out = {{"mesh_a", a.mesh_a.string()},       {"surface_a", a.surface_a.string()},
                 {"mesh_b", a.mesh_b.string()},       {"surface_b", a.surface_b.string()},
                 {"units", "mm"},                     {"error", distance_json(r.stats)},
-                {"max_locate_distance_mm", r.max_locate_distance}};
+                {"max_locate_distance_a_mm", r.max_locate_distance},
+                {"max_locate_distance_b_mm", r.max_locate_distance_b}};
     DistanceStats base;
     if (!a.baseline.empty()) {
         con(MessageKind::stage, "baseline");
         RegistrationOptions ro;
         ro.mode = registration_mode(a.baseline);
-        const HexMesh mbase = closest_point_baseline(ma, sa, sb, ro, con.callback());
+        HexMesh mbase;
+        try {
+            mbase = closest_point_baseline(ma, sa, sb, ro, con.callback());
+        } catch (const InvalidInput& e) {
+            throw InvalidInput("baseline registration of " + a.surface_a.string() + " onto " + a.surface_b.string() +
+                               ": " + e.what());
+        }
         base = measure_correspondence(ma, sa, mbase, sb).stats;
         out["baseline"] = {{"method", a.baseline + " ICP of surface A onto surface B, then the closest point"},
                            {"error", distance_json(base)}};
@@ -100,7 +113,8 @@ void add_correspondence_command(CLI::App& app, const Console& con, std::vector<C
     CLI::App* c = app.add_subcommand(
         "correspondence",
         "how far node i of mesh B is from the point of surface B that corresponds to node i of mesh A; "
-        "the surfaces must have the same triangles (shape-model instances, a deformed copy)");
+        "the surfaces must have the same triangles (shape-model instances, a deformed copy); from STL files, whose "
+        "vertices are merged on reading, also in the same order");
     c->add_option("mesh_a", a->mesh_a, "hex mesh on surface A (.vtu .vtk .inp .msh .feb)")->required();
     c->add_option("surface_a", a->surface_a, "surface A, mm")->required();
     c->add_option("mesh_b", a->mesh_b, "hex mesh on surface B, same nodes and elements as mesh A")->required();
@@ -109,7 +123,9 @@ void add_correspondence_command(CLI::App& app, const Console& con, std::vector<C
                   "also measure a baseline: surface A registered onto B by ICP (rigid, similarity or affine), "
                   "mesh A's boundary nodes moved by it, then to their closest points of B")
         ->check(CLI::IsMember({"rigid", "similarity", "affine"}));
-    c->add_option("-o,--output", a->output, "mesh B with the per-node error as point data (.vtu or .vtk)");
+    c->add_option("-o,--output", a->output,
+                  "mesh B with point data: correspondence_error (mm; -1 at nodes not measured, inside the mesh: "
+                  "threshold at 0 in ParaView) and correspondence_offset (node minus its right place, mm) (.vtu or .vtk)");
     c->add_option("--report", a->report, "JSON report");
     c->add_flag("--json", a->json_out, "print JSON instead of a table");
     c->add_flag("-f,--force", a->force, "overwrite existing output files");

@@ -92,6 +92,7 @@ struct RunArgs {
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
     double goal_fit_mean = 0.1, goal_fit_p99 = 1.0, goal_max_edge_ratio = 20; ///< mm, mm, dimensionless
+    double max_misfit = 4.0; ///< percent of the target's size: the morph residual beyond which a template does not fit
     int improve_rounds = default_improve_rounds();
     bool no_figures = false, force = false, reduced = false, no_morph = false;
     std::string placement = "blocks"; ///< "blocks" or "carried" (NodePlacement)
@@ -234,6 +235,7 @@ int run_run(const RunArgs& a, const Console& con)
     po.improve.restarts = a.improve_rounds - 1;
     po.improve.restart_below_sj = std::min(a.goal_min_sj, a.target_min_sj); // rounds also go on below the goal
     po.placement = a.placement == "carried" ? NodePlacement::carried : NodePlacement::blocks;
+    po.max_morph_residual_fraction = a.max_misfit / 100.0;
     PipelineResult r;
     try {
         if (a.mirror.empty()) {
@@ -342,6 +344,7 @@ int run_run(const RunArgs& a, const Console& con)
                          {"goal_fit_mean_mm", a.goal_fit_mean},
                          {"goal_fit_p99_mm", a.goal_fit_p99},
                          {"goal_max_edge_ratio", a.goal_max_edge_ratio},
+                         {"max_misfit_percent", a.max_misfit},
                          {"improve_rounds", a.improve_rounds},
                          {"c3d8r", a.reduced}};
     report["registration"] = {{"mode", a.mode},
@@ -498,6 +501,12 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_option("--goal-max-edge-ratio", a->goal_max_edge_ratio,
                   "largest edge ratio (longest over shortest edge of an element) the verdict allows")
         ->check(CLI::Range(1.0, 1e9))
+        ->capture_default_str();
+    c->add_option("--max-misfit", a->max_misfit,
+                  "stop at once when, after registration and morph, the template's surface is still farther than "
+                  "this from the target (two-way RMS, percent of the target's size): the template does not fit "
+                  "this bone (good fits: 0.4-1.5%)")
+        ->check(CLI::Range(0.01, 1000.0))
         ->capture_default_str();
     c->add_option("--mirror-target", a->mirror,
                   "mirror the target across this axis before mapping (a right-side template onto a left bone); "

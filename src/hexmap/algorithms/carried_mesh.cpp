@@ -1,62 +1,45 @@
 #include "hexmap/algorithms/carried_mesh.h"
 
 #include <algorithm>
-#include <map>
 
 #include <tbb/parallel_for.h>
 
+#include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/harmonic.h"
+#include "hexmap/core/errors.h"
 
 namespace hexmap {
-
-std::vector<Vec3> boundary_normals(const HexMesh& mesh, const std::vector<char>& surface_node)
-{
-    std::map<std::array<int, 4>, std::pair<int, std::array<int, 4>>> faces; // sorted key -> uses, oriented face
-    for (const Hex& h : mesh.elements)
-        for (const auto& f : hex::faces) {
-            const std::array<int, 4> face{h[f[0]], h[f[1]], h[f[2]], h[f[3]]};
-            std::array<int, 4> key = face;
-            std::sort(key.begin(), key.end());
-            auto& e = faces[key];
-            ++e.first;
-            e.second = face;
-        }
-    std::vector<Vec3> n(mesh.points.size(), Vec3::Zero());
-    for (const auto& [key, e] : faces) {
-        if (e.first != 1)
-            continue;
-        const auto& f = e.second;
-        const Vec3 a = mesh.points[f[2]] - mesh.points[f[0]], b = mesh.points[f[3]] - mesh.points[f[1]];
-        const Vec3 fn = 0.5 * a.cross(b); // area vector of the quad, outward (faces are CCW from outside)
-        for (int v : f)
-            n[static_cast<size_t>(v)] += fn;
-    }
-    for (size_t i = 0; i < n.size(); ++i) {
-        const double l = n[i].norm();
-        n[i] = (i < surface_node.size() && surface_node[i] && l > 0) ? Vec3(n[i] / l) : Vec3::Zero();
-    }
-    return n;
-}
 
 CarriedMesh carry_template_mesh(const BlockStructure& template_blocks, const SurfaceIndex& template_surface,
                                 const AffineTransform& registration, const DeformationGraph& field,
                                 const SurfaceIndex& target,
                                 const CarryOptions& options, const ProgressCallback& progress)
 {
+    if (options.harmonic_sweeps < 1)
+        throw InvalidInput("carrying a mesh: harmonic_sweeps must be >= 1");
     CarriedMesh r;
     report(progress, MessageKind::info, "meshing the template on its own surface");
     r.mesh = mesh_blocks(template_blocks, &template_surface, options.meshing, progress);
     std::vector<Vec3>& x = r.mesh.mesh.points;
     for (Vec3& p : x)
         p = registration.apply(p);
-    field.apply(x);
-    r.carried = x;
+    const std::vector<Vec3> registered = x;
     const std::vector<char>& on = r.mesh.surface_node;
+    const size_t nn = x.size();
+    std::vector<Vec3> boundary;
+    for (size_t i = 0; i < nn; ++i)
+        if (on[i])
+            boundary.push_back(x[i]);
+    field.apply(boundary);
+    for (size_t i = 0, k = 0; i < nn; ++i)
+        if (on[i])
+            x[i] = boundary[k++];
+    r.carried = x;
 
     // The residual, removed at the boundary: the closest point, unless it faces away from the
     // mesh there (the far side of a thin wall); then the hit along the normal, if it faces right.
-    const std::vector<Vec3> normal = boundary_normals(r.mesh.mesh, on);
-    const size_t nn = x.size();
+    const HexTopology topo = hex_topology(r.mesh.mesh.elements, static_cast<int>(nn));
+    const std::vector<Vec3> normal = exterior_vertex_normals(x, topo);
     std::vector<double> dist(nn, 0.0);
     std::vector<char> far_side(nn, 0);
     tbb::parallel_for(size_t(0), nn, [&](size_t i) {
@@ -86,12 +69,12 @@ CarriedMesh carry_template_mesh(const BlockStructure& template_blocks, const Sur
     std::vector<Vec3> disp(nn, Vec3::Zero());
     for (size_t i = 0; i < nn; ++i)
         if (on[i])
-            disp[i] = x[i] - r.carried[i];
-    const WeightedNeighbours lap = hex_laplacian_neighbours(r.carried, r.mesh.mesh.elements);
+            disp[i] = x[i] - registered[i];
+    const WeightedNeighbours lap = hex_laplacian_neighbours(registered, r.mesh.mesh.elements);
     spread_harmonically(disp, lap.neighbours, lap.weights, on, options.harmonic_sweeps);
     for (size_t i = 0; i < nn; ++i)
         if (!on[i])
-            x[i] = r.carried[i] + disp[i];
+            x[i] = registered[i] + disp[i];
     report(progress, MessageKind::info,
            "carried mesh: boundary residual mean " + std::to_string(r.residual.mean) + " mm, max " +
                std::to_string(r.residual.max) + " mm");

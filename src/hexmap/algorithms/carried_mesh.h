@@ -31,24 +31,22 @@ struct CarryOptions {
 /// Outcome of carry_template_mesh.
 struct CarriedMesh {
     MeshingResult mesh;            ///< on the subject; numbering as mesh_blocks of the template
-    std::vector<Vec3> carried;     ///< mm, each node where the field put it, before projection
+    /// mm, boundary nodes where the field put them (before projection), the others as registered
+    std::vector<Vec3> carried;
     DistanceStats residual;        ///< mm, of the boundary nodes' projection onto the subject
     int far_side_hits = 0;         ///< boundary nodes projected along their normal (closest point on the far side of a thin wall)
 };
 
 /// Meshes `template_blocks` (seeded, already fitted to `template_surface` or within reach of
-/// it) on `template_surface`, moves every node by `registration` and then `field`, puts the
-/// boundary nodes on `target` (closest point, or along the boundary normal when the closest
-/// point faces the other way: the far side of a wall thinner than the residual) and moves the
-/// other nodes by the harmonic spread (finite-element Laplacian) of those last displacements.
-/// \throw InvalidInput as mesh_blocks.
+/// it) on `template_surface`, moves every node by `registration`, the boundary nodes then by
+/// `field` (whose samples are on the surface, so it is good on and near it) and onto `target`
+/// (closest point, or along the boundary normal when the closest point faces the other way:
+/// the far side of a wall thinner than the residual); the other nodes follow the boundary's
+/// whole displacement since registration as its harmonic spread (finite-element Laplacian).
+/// \throw InvalidInput as mesh_blocks, or for harmonic_sweeps < 1.
 CarriedMesh carry_template_mesh(const BlockStructure& template_blocks, const SurfaceIndex& template_surface,
                                 const AffineTransform& registration, const DeformationGraph& field,
                                 const SurfaceIndex& target,
                                 const CarryOptions& options = {}, const ProgressCallback& progress = {});
-
-/// Unit outward normals at the boundary nodes of a hex mesh (area-weighted over its boundary
-/// faces), zero elsewhere.
-std::vector<Vec3> boundary_normals(const HexMesh& mesh, const std::vector<char>& surface_node);
 
 } // namespace hexmap

@@ -1,10 +1,10 @@
 #include "hexmap/algorithms/correspondence.h"
 
 #include <algorithm>
-#include <map>
 
 #include <tbb/parallel_for.h>
 
+#include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/errors.h"
 
@@ -28,24 +28,7 @@ Vec3 barycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c)
 
 std::vector<int> boundary_nodes(const HexMesh& mesh)
 {
-    // A face used by one element is a boundary face; faces are keyed by their sorted nodes.
-    std::map<std::array<int, 4>, int> uses;
-    for (const Hex& h : mesh.elements)
-        for (const auto& f : hex::faces) {
-            std::array<int, 4> key{h[f[0]], h[f[1]], h[f[2]], h[f[3]]};
-            std::sort(key.begin(), key.end());
-            ++uses[key];
-        }
-    std::vector<char> on(mesh.points.size(), 0);
-    for (const auto& [key, n] : uses)
-        if (n == 1)
-            for (int v : key)
-                on[static_cast<size_t>(v)] = 1;
-    std::vector<int> out;
-    for (size_t i = 0; i < on.size(); ++i)
-        if (on[i])
-            out.push_back(static_cast<int>(i));
-    return out;
+    return hex_topology(mesh.elements, static_cast<int>(mesh.points.size())).exterior_vertices;
 }
 
 CorrespondenceResult measure_correspondence(const HexMesh& mesh_a, const TriangleSurface& surface_a,
@@ -59,17 +42,26 @@ CorrespondenceResult measure_correspondence(const HexMesh& mesh_a, const Triangl
                            " elements): node i is not the same node on both, so there is nothing to compare");
     if (mesh_a.elements.empty())
         throw InvalidInput("the meshes have no element");
-    if (surface_a.points.size() != surface_b.points.size() || surface_a.triangles != surface_b.triangles)
-        throw InvalidInput("the two surfaces differ in vertex count or triangles (" +
-                           std::to_string(surface_a.points.size()) + " and " + std::to_string(surface_b.points.size()) +
-                           " vertices): their correspondence is unknown; it is known only for surfaces with the "
-                           "same triangles, vertex i of one matching vertex i of the other");
-    const SurfaceIndex index_a(surface_a);
+    std::string differ;
+    if (surface_a.points.size() != surface_b.points.size())
+        differ = std::to_string(surface_a.points.size()) + " and " + std::to_string(surface_b.points.size()) + " vertices";
+    else if (surface_a.triangles.size() != surface_b.triangles.size())
+        differ = std::to_string(surface_a.triangles.size()) + " and " + std::to_string(surface_b.triangles.size()) +
+                 " triangles";
+    else
+        for (size_t f = 0; f < surface_a.triangles.size() && differ.empty(); ++f)
+            if (surface_a.triangles[f] != surface_b.triangles[f])
+                differ = "triangle " + std::to_string(f) + " (counted from 0) has other vertices";
+    if (!differ.empty())
+        throw InvalidInput("the two surfaces differ (" + differ +
+                           "): their correspondence is unknown; it is known only for surfaces with the same "
+                           "triangles, vertex i of one matching vertex i of the other");
+    const SurfaceIndex index_a(surface_a), index_b(surface_b);
     CorrespondenceResult r;
     r.nodes = boundary_nodes(mesh_a);
     r.error.assign(mesh_a.points.size(), -1.0);
     r.offset.assign(mesh_a.points.size(), Vec3::Zero());
-    std::vector<double> locate(r.nodes.size());
+    std::vector<double> locate(r.nodes.size()), locate_b(r.nodes.size());
     tbb::parallel_for(size_t(0), r.nodes.size(), [&](size_t k) {
         const int i = r.nodes[k];
         const ClosestPoint cp = index_a.closest_point(mesh_a.points[i]);
@@ -79,14 +71,17 @@ CorrespondenceResult measure_correspondence(const HexMesh& mesh_a, const Triangl
         r.offset[i] = mesh_b.points[i] - truth;
         r.error[i] = r.offset[i].norm();
         locate[k] = cp.distance;
+        locate_b[k] = index_b.closest_point(mesh_b.points[i]).distance;
     });
     std::vector<double> e;
     e.reserve(r.nodes.size());
     for (int i : r.nodes)
         e.push_back(r.error[i]);
     r.stats = distance_stats(std::move(e));
-    for (double d : locate)
-        r.max_locate_distance = std::max(r.max_locate_distance, d);
+    for (size_t k = 0; k < locate.size(); ++k) {
+        r.max_locate_distance = std::max(r.max_locate_distance, locate[k]);
+        r.max_locate_distance_b = std::max(r.max_locate_distance_b, locate_b[k]);
+    }
     return r;
 }
 

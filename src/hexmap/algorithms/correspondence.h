@@ -28,6 +28,7 @@ struct CorrespondenceResult {
     DistanceStats stats;         ///< of the measured errors, mm
     /// mm, farthest boundary node of mesh A from surface A (large: the mesh is not of that surface)
     double max_locate_distance = 0;
+    double max_locate_distance_b = 0; ///< mm, the same of mesh B's boundary nodes from surface B
 };
 
 /// Measures the correspondence of `mesh_b` to `mesh_a` (see the file comment).
@@ -46,6 +47,7 @@ HexMesh closest_point_baseline(const HexMesh& mesh_a, const TriangleSurface& sur
                                const ProgressCallback& progress = {});
 
 /// The boundary nodes of a hex mesh (nodes of faces used by one element), ascending.
+/// \throw InvalidInput for a non-manifold mesh (see hex_topology).
 std::vector<int> boundary_nodes(const HexMesh& mesh);
 
 } // namespace hexmap

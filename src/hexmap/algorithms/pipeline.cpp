@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "hexmap/algorithms/block_templates.h"
-#include "hexmap/algorithms/morph.h"
+#include "hexmap/algorithms/carried_mesh.h"
 #include "hexmap/algorithms/seeding.h"
 
 namespace hexmap {
@@ -97,7 +97,10 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
         }
     }
     r.placement = NodePlacement::blocks;
-    if (options.placement == NodePlacement::carried && r.map.morphed && template_surface) {
+    if (options.placement == NodePlacement::carried && !(template_surface && options.map.register_first))
+        report(progress, MessageKind::warning,
+               "carried placement needs the template's surface and registration: meshing the mapped blocks instead");
+    if (options.placement == NodePlacement::carried && template_surface && options.map.register_first) {
         // The template with the same seeds (and layer), on its own bone, carried onto this one.
         BlockStructure tb{blocks.points, blocks.blocks, seeds};
         const SurfaceIndex own(*template_surface);
@@ -106,6 +109,9 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
             tb = pillow_blocks(tb);
             usable = fit_blocks(tb, own, {}, progress).repair.inverted_after == 0;
         }
+        if (!usable)
+            report(progress, MessageKind::warning,
+                   "the pillowed template does not fit its own surface: meshing the mapped blocks instead");
         if (usable) {
             // A registration of its own, free of the blocks (which only need to stay valid):
             // non-rigid, all the way onto the target.
@@ -115,6 +121,17 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
                    "non-rigid surface registration for the nodes: RMS " + std::to_string(r.surface_registration.rms_before) +
                        " -> " + std::to_string(r.surface_registration.rms_after) + " mm (" +
                        std::to_string(r.surface_registration.field.nodes.size()) + " nodes)");
+            const SurfaceRegistrationResult& sr = r.surface_registration;
+            // A registration that paired few samples, or got no nearer, carries nothing.
+            if (sr.accepted_fraction < 0.5 || sr.rms_after > sr.rms_before + 1e-9 * index.diagonal()) {
+                usable = false;
+                report(progress, MessageKind::warning,
+                       "the non-rigid surface registration did not fit (" +
+                           std::to_string(static_cast<int>(100 * sr.accepted_fraction)) +
+                           "% of its samples paired): meshing the mapped blocks instead");
+            }
+        }
+        if (usable) {
             CarryOptions co;
             co.meshing = options.meshing;
             CarriedMesh cm = carry_template_mesh(tb, own, r.map.registration.transform, r.surface_registration.field, index, co,
@@ -123,9 +140,6 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
             r.carried_residual = cm.residual;
             r.carried_far_side_hits = cm.far_side_hits;
             r.placement = NodePlacement::carried;
-        } else {
-            report(progress, MessageKind::warning,
-                   "the pillowed template does not fit its own surface: meshing the mapped blocks instead");
         }
     }
     if (r.placement == NodePlacement::blocks)

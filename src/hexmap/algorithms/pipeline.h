@@ -5,7 +5,6 @@
 #include <string>
 #include <vector>
 
-#include "hexmap/algorithms/carried_mesh.h"
 #include "hexmap/algorithms/fidelity.h"
 #include "hexmap/algorithms/improvement.h"
 #include "hexmap/algorithms/mapping.h"
@@ -18,8 +17,9 @@ namespace hexmap {
 /// Where the mesh's nodes come from.
 enum class NodePlacement {
     /// The template meshed on its own surface and carried onto the target by the registration
-    /// and the morph (carried_mesh.h), so node i lands where its anatomy went; needs the morph
-    /// (else as `blocks`).
+    /// and a non-rigid surface registration (carried_mesh.h, surface_registration.h), so node i
+    /// lands nearer where its anatomy went; needs the template's surface and registration
+    /// (else as `blocks`, with a warning).
     carried,
     /// The mapped blocks meshed on the target: boundary nodes where the block faces meet it.
     blocks,

@@ -16,12 +16,14 @@ namespace hexmap {
 namespace {
 
 /// Thins `p` to the point nearest the centre of each occupied cell of a grid of spacing `h`,
-/// in cell order (deterministic).
-std::vector<size_t> thin_to_grid(const std::vector<Vec3>& p, double h)
+/// in cell order (deterministic); points whose normals `n` lie in different octants count as
+/// in different cells, so both sides of a wall thinner than `h` keep their points.
+std::vector<size_t> thin_to_grid(const std::vector<Vec3>& p, const std::vector<Vec3>& n, double h)
 {
-    std::map<std::array<long long, 3>, std::pair<double, size_t>> best;
+    std::map<std::array<long long, 4>, std::pair<double, size_t>> best;
     for (size_t i = 0; i < p.size(); ++i) {
-        std::array<long long, 3> key{};
+        std::array<long long, 4> key{};
+        key[3] = (n[i].x() > 0) + 2 * (n[i].y() > 0) + 4 * (n[i].z() > 0);
         double d2 = 0;
         for (int k = 0; k < 3; ++k) {
             const double c = std::floor(p[i][k] / h);
@@ -109,7 +111,8 @@ public:
         }
     }
 
-    /// Solves, with `damping` added to the diagonal. Returns false if the factorisation fails.
+    /// Solves with a little damping towards `x` (its value on entry, `damping` added to the
+    /// diagonal); returns false, leaving `x`, if the factorisation fails.
     bool solve(double damping, Eigen::MatrixX3d& x) const
     {
         std::vector<Eigen::Triplet<double>> t;
@@ -128,8 +131,11 @@ public:
         Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(a);
         if (ldlt.info() != Eigen::Success)
             return false;
-        x = ldlt.solve(rhs_);
-        return ldlt.info() == Eigen::Success && x.allFinite();
+        const Eigen::MatrixX3d next = ldlt.solve(rhs_ + damping * x);
+        if (ldlt.info() != Eigen::Success || !next.allFinite())
+            return false;
+        x = next;
+        return true;
     }
 
 private:
@@ -170,7 +176,7 @@ void sample_surface_evenly(const TriangleSurface& s, double spacing, std::vector
     }
     points.clear();
     normals.clear();
-    for (size_t i : thin_to_grid(dense, spacing)) {
+    for (size_t i : thin_to_grid(dense, dense_n, spacing)) {
         points.push_back(dense[i]);
         normals.push_back(dense_n[i]);
     }
@@ -218,7 +224,7 @@ SurfaceRegistrationResult register_surface_nonrigid(const TriangleSurface& sourc
     DeformationGraph& g = r.field;
     g.neighbours = o.node_neighbours;
     const double h = std::sqrt(src_area / static_cast<double>(o.graph_nodes));
-    for (size_t i : thin_to_grid(sp, h))
+    for (size_t i : thin_to_grid(sp, sn, h))
         g.nodes.push_back(sp[i]);
     if (g.nodes.size() < 4) // a tiny surface: a few nodes anyway
         g.nodes = std::vector<Vec3>(sp.begin(), sp.begin() + static_cast<long>(std::min<size_t>(sp.size(), 4)));
@@ -277,10 +283,12 @@ SurfaceRegistrationResult register_surface_nonrigid(const TriangleSurface& sourc
             std::vector<double> sorted = dist;
             std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
             const double cut = std::max(4.0 * sorted[sorted.size() / 2], 0.5 * h);
+            int accepted = 0;
             for (size_t i = 0; i < sp.size(); ++i) {
                 const Vec3 n = target.triangle_unit_normal(cp[i].triangle);
                 if (dist[i] > cut || n.dot(dn[i]) < 0.3)
                     continue;
+                ++accepted;
                 const Blend& b = blend[i];
                 Vec3 y = cp[i].point;
                 for (int m = 0; m < b.count; ++m) {
@@ -291,6 +299,7 @@ SurfaceRegistrationResult register_surface_nonrigid(const TriangleSurface& sourc
                 }
                 eq.add(b.count, b.node.data(), hv.data(), y, 1.0 / ns);
             }
+            r.accepted_fraction = static_cast<double>(accepted) / ns;
             // Backward: each target sample pulls its nearest deformed template sample.
             if (o.backward > 0) {
                 const PointIndex di(def);
@@ -330,9 +339,19 @@ SurfaceRegistrationResult register_surface_nonrigid(const TriangleSurface& sourc
                     eq.add(2, pair, hp, Vec3::Zero(), reg_a);
                 }
             }
-            Eigen::MatrixX3d x;
-            if (!eq.solve(1e-12 * alpha / ne * h * h, x))
-                break; // keep the last good field
+            Eigen::MatrixX3d x(static_cast<Eigen::Index>(4 * nn), 3);
+            for (size_t j = 0; j < nn; ++j)
+                for (int c = 0; c < 3; ++c) {
+                    const auto row = static_cast<Eigen::Index>(4 * j);
+                    for (int d = 0; d < 3; ++d)
+                        x(row + d, c) = g.linear[j](c, d);
+                    x(row + 3, c) = g.shift[j][c];
+                }
+            if (!eq.solve(1e-9 * alpha / ne * h * h, x)) {
+                r.solve_failed = true; // keep the last good field
+                report(progress, MessageKind::warning, "surface registration: a solve failed; the field stops there");
+                break;
+            }
             for (size_t j = 0; j < nn; ++j)
                 for (int c = 0; c < 3; ++c) {
                     const auto row = static_cast<Eigen::Index>(4 * j);
@@ -343,6 +362,8 @@ SurfaceRegistrationResult register_surface_nonrigid(const TriangleSurface& sourc
             deform_samples();
             ++r.iterations;
         }
+        if (r.solve_failed)
+            break;
     }
     r.rms_after = forward_rms();
     {

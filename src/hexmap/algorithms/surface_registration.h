@@ -12,9 +12,9 @@
 /// The terms weigh the three coordinates alike, so one factorisation serves all three.
 ///
 /// The samples are spread evenly by area on both surfaces, so the result does not depend on
-/// how a surface happens to be triangulated. Since the field is smooth in space, it carries
-/// the template's anatomy (a point a third of the way along a shaft stays a third of the way
-/// along it) and moves points inside the bone as smoothly as those on it.
+/// how a surface happens to be triangulated. The field is fitted to samples on the surface:
+/// it is good on and near it, not deep inside the bone (where a node's affine map is set by
+/// the stiffness alone).
 
 #include <vector>
 
@@ -30,12 +30,12 @@ namespace hexmap {
 struct SurfaceRegistrationOptions {
     int graph_nodes = 600;        ///< about this many graph nodes over the template, >= 4
     int max_samples = 2500;       ///< about this many samples per surface (evenly by area), >= 100
-    /// Stiffness of the graph at each stage, relative (dimensionless, > 0, decreasing): from
-    /// nearly one affine map to a local fit.
+    /// Stiffness of the graph at each stage, relative (dimensionless, > 0; decreasing, from
+    /// nearly one affine map to a local fit).
     std::vector<double> stiffness{100.0, 20.0, 4.0, 1.0};
     int iterations = 3;           ///< per stage (closest points found afresh each time), >= 1
     double backward = 1.0;        ///< weight of the target-to-template term relative to the other way, >= 0
-    int node_neighbours = 6;      ///< nodes blended at a point (and graph neighbours), >= 2
+    int node_neighbours = 6;      ///< nodes blended at a point (and graph neighbours), [2, 8]
 };
 
 /// A deformation by an embedded graph: nodes with an affine map each.
@@ -60,6 +60,10 @@ struct SurfaceRegistrationResult {
     int samples = 0;            ///< template samples used
     int target_samples = 0;
     int iterations = 0;
+    /// Template samples paired with the target in the last iteration, fraction (small: the
+    /// surfaces face different ways, or are far apart; the field then means little).
+    double accepted_fraction = 0;
+    bool solve_failed = false;  ///< a solve failed; the field is the one before it
 };
 
 /// Deforms `source` (the template surface, already registered affinely onto `target`, mm)

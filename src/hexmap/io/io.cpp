@@ -292,14 +292,19 @@ void validate_grid_for_writing(const HexGrid& grid, const std::string& name)
             if (v < 0 || v >= np)
                 fail(name, "cannot write: cell " + std::to_string(c) + " refers to point " + std::to_string(v) +
                                ", the grid has " + std::to_string(np) + " points");
-    for (const CellArray& a : grid.cell_data) {
-        if (a.components < 1)
-            fail(name, "cannot write: cell array '" + a.name + "' has " + std::to_string(a.components) +
-                           " components");
-        const std::size_t expected = grid.cells.size() * static_cast<std::size_t>(a.components);
-        if (a.values.size() != expected)
-            fail(name, "cannot write: cell array '" + a.name + "' has " + std::to_string(a.values.size()) +
-                           " values, " + std::to_string(expected) + " expected");
+    for (const auto* arrays : {&grid.cell_data, &grid.point_data}) {
+        const bool cells = arrays == &grid.cell_data;
+        const std::string kind = cells ? "cell" : "point";
+        for (const CellArray& a : *arrays) {
+            if (a.components < 1)
+                fail(name, "cannot write: " + kind + " array '" + a.name + "' has " + std::to_string(a.components) +
+                               " components");
+            const std::size_t expected =
+                (cells ? grid.cells.size() : grid.points.size()) * static_cast<std::size_t>(a.components);
+            if (a.values.size() != expected)
+                fail(name, "cannot write: " + kind + " array '" + a.name + "' has " + std::to_string(a.values.size()) +
+                               " values, " + std::to_string(expected) + " expected");
+        }
     }
 }
 
