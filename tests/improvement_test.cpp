@@ -216,6 +216,48 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
 // The corner node of a cube mesh slid along the top face, away from the corner: the mesh
 // cuts the corner off. Gap closing brings a node back onto the corner; without it the corner
 // stays cut.
+// A node of the top face pushed next to its neighbour: the elements between them have an edge of
+// 0.04 mm beside 1.4 mm ones (edge ratio about 35) and a scaled Jacobian that does not show it.
+// The relief moves it back towards its neighbours' mean; without it the element stays.
+TEST(ImprovementTest, NearlyCollapsedElementsAreRelieved)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    HexMesh squeezed = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    for (Vec3& p : squeezed.points)
+        if ((p - Vec3(2, 2, 4)).norm() < 1e-12)
+            p = Vec3(2.96, 2, 4);
+    auto largest_ratio = [](const HexMesh& m) {
+        double r = 0;
+        for (const Hex& h : m.elements)
+            r = std::max(r, hex_edge_ratio(hex::corners_of(m.points, h)));
+        return r;
+    };
+    ASSERT_GT(largest_ratio(squeezed), 30.0);
+    ASSERT_GT(min_sj(squeezed), 0.0);
+    ImproveOptions o;
+    o.coverage_passes = 0;
+    o.gap_distance = 0;
+    o.target_min_sj = 0.01; // the optimiser has nothing to do
+    o.restarts = 0;
+    o.max_edge_ratio = 0;
+    HexMesh without = squeezed;
+    const ImproveResult r0 = improve_mesh(without, idx, {}, o);
+    EXPECT_EQ(r0.collapse_relief_moves, 0);
+    EXPECT_GT(largest_ratio(without), 30.0);
+    o.max_edge_ratio = 20;
+    HexMesh with = squeezed;
+    const ImproveResult r = improve_mesh(with, idx, {}, o);
+    EXPECT_GE(r.collapse_relief_moves, 1);
+    EXPECT_LE(largest_ratio(with), 20.0);
+    EXPECT_GE(r.min_sj_after, std::min(o.target_min_sj, r.min_sj_input));
+    for (const Vec3& p : with.points) { // boundary nodes stay on the cube
+        if (p.z() > 3.5) {
+            EXPECT_NEAR(p.z(), 4.0, 1e-9);
+        }
+    }
+}
+
 TEST(ImprovementTest, GapClosingPutsANodeBackOnACutCorner)
 {
     const TriangleSurface cube = cube_surface();

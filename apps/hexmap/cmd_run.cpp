@@ -379,6 +379,7 @@ int run_run(const RunArgs& a, const Console& con)
                              {"kept_input", r.improvement.kept_input},
                              {"lp_round_kept", r.improvement.lp_round_kept},
                              {"gap_moves", r.improvement.gap_moves},
+                             {"collapse_relief_moves", r.improvement.collapse_relief_moves},
                              {"boundary_slide", distance_json(r.improvement.boundary_slide)}};
     report["quality_meshed"] = quality_json(r.quality_meshed);
     report["quality_improved"] = quality_json(r.quality_improved);

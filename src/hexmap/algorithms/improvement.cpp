@@ -1,6 +1,8 @@
 #include "hexmap/algorithms/improvement.h"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 
@@ -32,10 +34,18 @@ double worst_around(const HexMesh& m, const std::vector<int>& elements)
     return w;
 }
 
+double largest_edge_ratio_around(const HexMesh& m, const std::vector<int>& elements)
+{
+    double w = 1;
+    for (int e : elements)
+        w = std::max(w, hex_edge_ratio(hex::corners_of(m.points, m.elements[e])));
+    return w;
+}
+
 /// One pass of gap closing (see ImproveOptions::gap_distance); returns the nodes moved.
 std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vector<int>& boundary,
                             const std::vector<std::vector<int>>& incident, const SurfaceIndex& surface, double gap,
-                            double min_sj)
+                            double min_sj, double max_edge_ratio)
 {
     const SurfaceIndex mesh_boundary(exterior_surface(m.points, topo));
     const std::vector<Vec3>& sp = surface.surface().points;
@@ -70,9 +80,13 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
             // or sideways) is no step towards it.
             bool done = false;
             const double d0 = (x0 - sp[i]).norm();
+            // Nor may the move squeeze an element's edge: a node pulled next to its neighbour
+            // leaves an element that is nearly collapsed, whatever its scaled Jacobian.
+            const double ratio_limit = std::max(max_edge_ratio, largest_edge_ratio_around(m, incident[node]));
             for (const double t : {1.0, 0.75, 0.5, 0.25}) {
                 m.points[node] = t == 1.0 ? sp[i] : surface.closest_point(x0 + t * (sp[i] - x0)).point;
-                if ((m.points[node] - sp[i]).norm() < d0 && worst_around(m, incident[node]) >= min_sj) {
+                if ((m.points[node] - sp[i]).norm() < d0 && worst_around(m, incident[node]) >= min_sj &&
+                    largest_edge_ratio_around(m, incident[node]) <= ratio_limit) {
                     done = true;
                     break;
                 }
@@ -86,6 +100,76 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
         }
     }
     return moved_nodes;
+}
+
+/// Relief of nearly collapsed elements (see ImproveOptions::max_edge_ratio): for each element
+/// whose edge ratio is above `limit`, the ends of its shortest edge try the mean of their edge
+/// neighbours (a surface node of its surface neighbours, put back on the surface), whole, half
+/// and a quarter of the way; a move is kept when the largest edge ratio around the node falls
+/// and the worst scaled Jacobian around it stays at least `floor` (or where it was, if lower).
+/// Returns the moves kept.
+int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector<std::vector<int>>& incident,
+                      const SurfaceIndex& surface, double limit, double floor, int passes)
+{
+    std::vector<std::vector<int>> neighbours(m.points.size());
+    for (const Hex& h : m.elements)
+        for (const auto& ed : hex::edges) {
+            neighbours[h[ed[0]]].push_back(h[ed[1]]);
+            neighbours[h[ed[1]]].push_back(h[ed[0]]);
+        }
+    for (auto& n : neighbours) {
+        std::sort(n.begin(), n.end());
+        n.erase(std::unique(n.begin(), n.end()), n.end());
+    }
+    int kept = 0;
+    for (int pass = 0; pass < passes; ++pass) {
+        int moved = 0;
+        for (int e = 0; e < static_cast<int>(m.elements.size()); ++e) {
+            const Hex& h = m.elements[e];
+            if (hex_edge_ratio(hex::corners_of(m.points, h)) <= limit)
+                continue;
+            std::array<int, 2> shortest{h[0], h[1]};
+            double best = std::numeric_limits<double>::infinity();
+            for (const auto& ed : hex::edges)
+                if (const double l = (m.points[h[ed[0]]] - m.points[h[ed[1]]]).norm(); l < best) {
+                    best = l;
+                    shortest = {h[ed[0]], h[ed[1]]};
+                }
+            for (const int v : shortest) {
+                Vec3 mean = Vec3::Zero();
+                int count = 0;
+                for (int u : neighbours[v])
+                    if (!on[v] || on[u]) {
+                        mean += m.points[u];
+                        ++count;
+                    }
+                if (count == 0)
+                    continue;
+                mean /= count;
+                const Vec3 x0 = m.points[v];
+                const double ratio0 = largest_edge_ratio_around(m, incident[v]);
+                const double sj_floor = std::min(floor, worst_around(m, incident[v]));
+                bool done = false;
+                for (const double f : {1.0, 0.5, 0.25}) {
+                    const Vec3 x = x0 + f * (mean - x0);
+                    m.points[v] = on[v] ? surface.closest_point(x).point : x;
+                    if (largest_edge_ratio_around(m, incident[v]) < ratio0 && worst_around(m, incident[v]) >= sj_floor) {
+                        done = true;
+                        break;
+                    }
+                }
+                if (done) {
+                    ++moved;
+                    break;
+                }
+                m.points[v] = x0;
+            }
+        }
+        kept += moved;
+        if (moved == 0)
+            break;
+    }
+    return kept;
 }
 
 } // namespace
@@ -153,7 +237,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
         if (options.gap_distance > 0 && !boundary.empty())
             for (int pass = 0; pass < options.gap_passes; ++pass) {
                 const std::vector<int> n = close_gaps(mesh, topo, boundary, incident, surface, options.gap_distance,
-                                                      options.gap_min_sj);
+                                                      options.gap_min_sj, options.gap_max_edge_ratio);
                 moved.insert(moved.end(), n.begin(), n.end());
                 if (n.empty())
                     break;
@@ -218,6 +302,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     if (!(options.restart_below_sj >= 0 && options.restart_below_sj < 1))
         throw InvalidInput("improvement: restart_below_sj must be in [0, 1), got " +
                            std::to_string(options.restart_below_sj));
+    if (!(options.gap_max_edge_ratio >= 1))
+        throw InvalidInput("improvement: gap_max_edge_ratio must be >= 1, got " +
+                           std::to_string(options.gap_max_edge_ratio));
     if (!(options.gap_min_sj > 0 && options.gap_min_sj < 1))
         throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " + std::to_string(options.gap_min_sj));
     const std::vector<Vec3> given = mesh.points;
@@ -290,6 +377,23 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     const std::vector<char> on = surface_nodes.empty()
                                      ? hex_topology(mesh.elements, static_cast<int>(mesh.points.size())).is_exterior
                                      : surface_nodes;
+    if (options.max_edge_ratio > 0) {
+        std::vector<std::vector<int>> incident(mesh.points.size());
+        for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
+            for (int v : mesh.elements[e])
+                incident[v].push_back(e);
+        // Quality may not fall below the goal (or the mesh's minimum, if that is lower).
+        double min_sj = 0;
+        int inverted = 0;
+        min_and_inverted(mesh, min_sj, inverted);
+        r.collapse_relief_moves = relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
+                                                    std::min(options.target_min_sj, min_sj), 10);
+        if (r.collapse_relief_moves > 0) {
+            min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
+            report(progress, MessageKind::info,
+                   "nearly collapsed elements: " + std::to_string(r.collapse_relief_moves) + " node move(s)");
+        }
+    }
     std::vector<double> slide;
     for (size_t i = 0; i < on.size(); ++i)
         if (on[i])

@@ -32,7 +32,18 @@ struct ImproveOptions {
     /// relaxation leaves short. 0: off.
     double gap_distance = 0.5;
     double gap_min_sj = 0.35; ///< see `gap_distance`, (0, 1)
+    /// A gap move may not take the largest edge ratio (longest over shortest edge) of the
+    /// elements around the node above this, or above what it was if that is more: pulled onto
+    /// a surface vertex next to another node, a node leaves a nearly collapsed element whose
+    /// scaled Jacobian does not show it. >= 1.
+    double gap_max_edge_ratio = 10.0;
     int gap_passes = 6;       ///< passes of gap closing (each rebuilds the mesh boundary)
+    /// After the rounds, elements whose edge ratio (longest over shortest edge) is above this
+    /// have the ends of their shortest edge moved towards their neighbours' mean (on the surface
+    /// for surface nodes), where that lowers the ratio around the node without taking its
+    /// worst scaled Jacobian below `target_min_sj` (or the mesh's minimum, if lower). Nearly
+    /// collapsed elements have a fine scaled Jacobian and are useless for FE. 0: off.
+    double max_edge_ratio = 20.0;
     /// When elements are still inverted after a round (all of the above), or the minimum scaled
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
     /// most this many times: the boundary spread afresh and the optimiser's patience reset often
@@ -60,6 +71,7 @@ struct ImproveResult {
     bool goal_reached = false; ///< min_sj_after >= target_min_sj
     bool kept_input = false;   ///< the result was worse than the input, so the input was returned
     int gap_moves = 0;         ///< moves of gap closing (a node may move in several passes)
+    int collapse_relief_moves = 0; ///< node moves relieving nearly collapsed elements (max_edge_ratio)
     int rounds = 1;            ///< rounds run (1 + restarts used, + the linear-programming round)
     bool lp_round_kept = false; ///< the linear-programming round was run and was better
     HexOptimizationResult optimization;
