@@ -456,6 +456,14 @@ TEST_F(CliTest, SlowRunOnTheBundledExample)
     EXPECT_GT(sa.first, 20);
     EXPECT_GT(sb.first, 20);
     EXPECT_GT(sc.first, 5);
+    const fs::path d = out / "figures/d_surface_distance_to_mesh.png";
+    ASSERT_TRUE(fs::exists(d));
+    EXPECT_GT(png_stats(d).first, 20);
+    // The worst places are listed, farthest first.
+    const auto& worst = rep["fidelity"]["worst_misses"];
+    ASSERT_FALSE(worst.empty());
+    EXPECT_GE(worst[0]["distance_mm"].get<double>(), worst[worst.size() - 1]["distance_mm"].get<double>());
+    EXPECT_EQ(worst[0]["point_mm"].size(), 3u);
     ASSERT_EQ(ga.size(), gb.size());
     size_t differ = 0;
     for (size_t i = 0; i < ga.size(); ++i)

@@ -94,6 +94,17 @@ TEST(Fidelity, NinetyNinePercentByAreaLeavesOutASmallFarPart)
     EXPECT_NEAR(f.surface_to_mesh.max, 1.0, 1e-9);
     EXPECT_NEAR(f.surface_to_mesh_by_area.p99, 0.0, 1e-9);
     EXPECT_NEAR(f.surface_to_mesh_by_area.mean, 0.005 * 1.0 / (96 + 0.005), 1e-9);
+    // The loose triangle is the worst place, listed once, at its centroid; the rest lie on the mesh.
+    ASSERT_FALSE(f.worst_misses.empty());
+    EXPECT_NEAR(f.worst_misses[0].distance, 1.0, 1e-9);
+    EXPECT_NEAR((f.worst_misses[0].point - Vec3(6.1 / 3, 6.1 / 3, 5)).norm(), 0, 1e-9);
+    EXPECT_LE(f.worst_misses.size(), 10u);
+    for (size_t i = 1; i < f.worst_misses.size(); ++i) {
+        EXPECT_LE(f.worst_misses[i].distance, f.worst_misses[i - 1].distance);
+        EXPECT_LT(f.worst_misses[i].distance, 1e-9);
+    }
+    ASSERT_EQ(f.vertex_distance.size(), q.s.points.size());
+    EXPECT_NEAR(f.vertex_distance[static_cast<size_t>(t0)], 1.0, 1e-9);
 }
 
 } // namespace

@@ -199,7 +199,13 @@ json fidelity_json(const SurfaceFidelity& f)
              {{"mean_mm", f.surface_to_mesh_by_area.mean}, {"p99_mm", f.surface_to_mesh_by_area.p99}}},
             {"mesh_volume_mm3", f.mesh_volume},
             {"surface_volume_mm3", f.surface_volume},
-            {"volume_ratio", f.volume_ratio}};
+            {"volume_ratio", f.volume_ratio},
+            {"worst_misses", [&] {
+                 json w = json::array();
+                 for (const SurfaceMiss& m : f.worst_misses)
+                     w.push_back({{"distance_mm", m.distance}, {"point_mm", {m.point.x(), m.point.y(), m.point.z()}}});
+                 return w;
+             }()}};
 }
 
 std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,

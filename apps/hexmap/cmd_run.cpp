@@ -82,6 +82,13 @@ int run_figures(const FiguresArgs& a, const Console& con)
             hist.push_back(rep[key]["scaled_jacobian"]["histogram"].get<std::vector<std::size_t>>());
         }
     render::render_histograms(a.output / "c_scaled_jacobian_histogram.png", names, hist);
+    // Where the mesh misses the bone; the scale ends at the verdict's 1 mm unless less is missed.
+    const SurfaceFidelity fit = surface_fidelity(mesh, SurfaceIndex(target));
+    double largest = 0;
+    for (double d : fit.vertex_distance)
+        largest = std::max(largest, d);
+    render::render_surface_distance(a.output / "d_surface_distance_to_mesh.png", target, fit.vertex_distance,
+                                    std::min(largest, 1.0));
     return ok;
 }
 
@@ -126,7 +133,14 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
     o << "\n## Quality\n\n```\n"
       << quality_table({"after meshing", "after improvement"}, {r.quality_meshed, r.quality_improved},
                        {nullptr, &r.fidelity})
-      << "```\n\n## Registration\n\n";
+      << "```\n\n## Where the mesh misses the bone most\n\n";
+    for (const SurfaceMiss& m : r.fidelity.worst_misses) {
+        char line[160];
+        std::snprintf(line, sizeof line, "- %.3f mm at (%.1f, %.1f, %.1f)\n", m.distance, m.point.x(), m.point.y(),
+                      m.point.z());
+        o << line;
+    }
+    o << "\n## Registration\n\n";
     o << "- rms " << r.map.registration.rms_forward << " / " << r.map.registration.rms_backward
       << " mm (template to target / target to template), scale " << r.map.registration.scale << ", "
       << (r.map.registration.converged ? "converged" : "not converged") << "\n\n## Time (s)\n\n";
@@ -136,7 +150,8 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
          "`block_id` and `scaled_jacobian` (ParaView)\n- `mesh.inp` Abaqus / CalculiX deck (mesh, sets, outer "
          "surface)\n- `report.json` every figure\n";
     if (!a.no_figures)
-        o << "- `figures/` (a) blocks on the target, (b) mesh coloured by scaled Jacobian, (c) histograms\n";
+        o << "- `figures/` (a) blocks on the target, (b) mesh coloured by scaled Jacobian, (c) histograms, (d) the "
+             "bone coloured by its distance to the mesh\n";
     return o.str();
 }
 
@@ -249,6 +264,8 @@ int run_run(const RunArgs& a, const Console& con)
             mirror_hexes(r.mesh.mesh.points, r.mesh.mesh.elements, axis);
             for (Vec3& p : r.mapped_nodes)
                 p = mirror_transform(axis).apply(p);
+            for (SurfaceMiss& m : r.fidelity.worst_misses)
+                m.point = mirror_transform(axis).apply(m.point);
             mirror_hexes(r.failed_blocks.points, r.failed_blocks.blocks, axis);
         }
     } catch (const InvalidInput& e) {
@@ -547,7 +564,7 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
                        const int code = run_figures(*f, con);
                        if (!con.quiet)
                            std::printf("wrote         %s/ (a_blocks_on_target.png b_mesh_scaled_jacobian.png "
-                                       "c_scaled_jacobian_histogram.png)\n",
+                                       "c_scaled_jacobian_histogram.png d_surface_distance_to_mesh.png)\n",
                                        f->output.string().c_str());
                        return code;
                    }});

@@ -50,16 +50,37 @@ SurfaceFidelity surface_fidelity(const HexMesh& mesh, const SurfaceIndex& surfac
         if (used[i])
             d2[i] = bidx.closest_point(sp[i]).distance;
     });
+    f.vertex_distance = d2;
     d2.erase(std::remove(d2.begin(), d2.end(), -1.0), d2.end());
     // By area: each triangle's centroid, weighing as the triangle's area.
     const auto& tris = surface.surface().triangles;
     std::vector<std::pair<double, double>> da(tris.size()); // distance, area
+    std::vector<Vec3> centroid(tris.size());
     tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) {
         const Vec3& a = sp[tris[i][0]];
         const Vec3& b = sp[tris[i][1]];
         const Vec3& c = sp[tris[i][2]];
-        da[i] = {bidx.closest_point((a + b + c) / 3.0).distance, 0.5 * (b - a).cross(c - a).norm()};
+        centroid[i] = (a + b + c) / 3.0;
+        da[i] = {bidx.closest_point(centroid[i]).distance, 0.5 * (b - a).cross(c - a).norm()};
     });
+    {
+        std::vector<size_t> order(tris.size());
+        for (size_t i = 0; i < order.size(); ++i)
+            order[i] = i;
+        std::sort(order.begin(), order.end(), [&](size_t x, size_t y) {
+            return da[x].first > da[y].first || (da[x].first == da[y].first && x < y);
+        });
+        const double apart = 0.02 * surface.diagonal();
+        for (size_t i : order) {
+            if (f.worst_misses.size() >= 10)
+                break;
+            bool near_listed = false;
+            for (const SurfaceMiss& m : f.worst_misses)
+                near_listed = near_listed || (m.point - centroid[i]).norm() < apart;
+            if (!near_listed)
+                f.worst_misses.push_back({centroid[i], da[i].first});
+        }
+    }
     std::sort(da.begin(), da.end());
     double area = 0, weighted = 0;
     for (const auto& [dist, w] : da) {

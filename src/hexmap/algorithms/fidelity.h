@@ -24,6 +24,12 @@ struct AreaDistanceStats {
     double p99 = 0;  ///< mm, 99% of the surface's area is at most this far
 };
 
+/// A place where the mesh misses the surface.
+struct SurfaceMiss {
+    Vec3 point = Vec3::Zero(); ///< mm, a triangle centroid of the surface
+    double distance = 0;       ///< mm, from there to the mesh boundary
+};
+
 /// Surface fidelity of a mesh.
 struct SurfaceFidelity {
     DistanceStats mesh_to_surface; ///< boundary nodes of the mesh to the surface
@@ -32,6 +38,11 @@ struct SurfaceFidelity {
     double mesh_volume = 0;        ///< mm^3, enclosed by the mesh boundary
     double surface_volume = 0;     ///< mm^3, enclosed by the surface
     double volume_ratio = 0;       ///< mesh_volume / surface_volume
+    /// The places farthest from the mesh, farthest first: at most 10 triangle centroids, each
+    /// at least 2% of the surface's size from those before it (so one pit is listed once).
+    std::vector<SurfaceMiss> worst_misses;
+    /// mm, per surface vertex: distance to the mesh boundary (-1 for a vertex of no triangle).
+    std::vector<double> vertex_distance;
 };
 
 /// Measures `mesh` against `surface`.

@@ -1,6 +1,7 @@
 #include "hexmap/render/figures.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 
 #include <vtkActor.h>
@@ -14,6 +15,7 @@
 #include <vtkLookupTable.h>
 #include <vtkNew.h>
 #include <vtkPNGWriter.h>
+#include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
@@ -118,6 +120,20 @@ void frame(vtkRenderer* ren)
     ren->ResetCamera(); // the whole bone in view: its bounding sphere fills the picture's height
 }
 
+void colour_bar(vtkRenderer* ren, vtkLookupTable* lut, const char* text)
+{
+    vtkNew<vtkScalarBarActor> bar;
+    bar->SetLookupTable(lut);
+    bar->SetTitle(text);
+    bar->SetNumberOfLabels(6);
+    bar->GetTitleTextProperty()->SetColor(0.1, 0.1, 0.1);
+    bar->GetLabelTextProperty()->SetColor(0.1, 0.1, 0.1);
+    bar->SetPosition(0.88, 0.1);
+    bar->SetWidth(0.1);
+    bar->SetHeight(0.8);
+    ren->AddActor2D(bar);
+}
+
 } // namespace
 
 bool display_available()
@@ -204,17 +220,46 @@ void render_mesh_quality(const std::filesystem::path& png, const HexMesh& mesh, 
     vtkNew<vtkRenderer> ren;
     ren->SetBackground(1, 1, 1);
     ren->AddActor(a);
-    vtkNew<vtkScalarBarActor> bar;
-    bar->SetLookupTable(lut);
-    bar->SetTitle("scaled Jacobian");
-    bar->SetNumberOfLabels(6);
-    bar->GetTitleTextProperty()->SetColor(0.1, 0.1, 0.1);
-    bar->GetLabelTextProperty()->SetColor(0.1, 0.1, 0.1);
-    bar->SetPosition(0.88, 0.1);
-    bar->SetWidth(0.1);
-    bar->SetHeight(0.8);
-    ren->AddActor2D(bar);
+    colour_bar(ren, lut, "scaled Jacobian");
     title(ren, "mesh coloured by scaled Jacobian (" + std::to_string(mesh.elements.size()) + " elements)");
+    frame(ren);
+    auto w = window_for(ren, options);
+    write_png(png, w);
+}
+
+void render_surface_distance(const std::filesystem::path& png, const TriangleSurface& surface,
+                             const std::vector<double>& distance, double max_mm, const FigureOptions& options)
+{
+    if (distance.size() != surface.points.size())
+        throw InvalidInput("render_surface_distance: one distance per surface vertex is needed");
+    auto poly = to_polydata(surface);
+    vtkNew<vtkDoubleArray> d;
+    d->SetName("distance_to_mesh_mm");
+    double largest = 0;
+    for (double x : distance) {
+        d->InsertNextValue(std::max(x, 0.0));
+        largest = std::max(largest, x);
+    }
+    poly->GetPointData()->SetScalars(d);
+    const double top = max_mm > 0 ? max_mm : std::max(largest, 1e-6);
+    vtkNew<vtkLookupTable> lut;
+    lut->SetTableRange(0, top);
+    lut->SetHueRange(0.66, 0.0); // blue (on the mesh) to red (far from it)
+    lut->Build();
+    vtkNew<vtkPolyDataMapper> m;
+    m->SetInputData(poly);
+    m->SetScalarModeToUsePointData();
+    m->SetLookupTable(lut);
+    m->SetScalarRange(0, top);
+    vtkNew<vtkActor> a;
+    a->SetMapper(m);
+    vtkNew<vtkRenderer> ren;
+    ren->SetBackground(1, 1, 1);
+    ren->AddActor(a);
+    colour_bar(ren, lut, "mm to mesh");
+    char t[160];
+    std::snprintf(t, sizeof t, "bone surface coloured by its distance to the mesh (largest %.2f mm)", largest);
+    title(ren, t);
     frame(ren);
     auto w = window_for(ren, options);
     write_png(png, w);

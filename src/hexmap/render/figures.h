@@ -30,6 +30,13 @@ void render_blocks_on_surface(const std::filesystem::path& png, const TriangleSu
 /// The mesh boundary coloured by the scaled Jacobian of its elements, with a colour bar.
 void render_mesh_quality(const std::filesystem::path& png, const HexMesh& mesh, const FigureOptions& options = {});
 
+/// The bone surface coloured by each vertex's distance to the mesh (`distance`, mm, one per
+/// surface vertex; the colour scale ends at `max_mm`, 0: at the largest distance), with a
+/// colour bar: where the mesh misses the bone.
+void render_surface_distance(const std::filesystem::path& png, const TriangleSurface& surface,
+                             const std::vector<double>& distance, double max_mm = 0,
+                             const FigureOptions& options = {});
+
 /// Histograms of the scaled Jacobian (equal bins over [-1, 1]) side by side, one colour each.
 void render_histograms(const std::filesystem::path& png, const std::vector<std::string>& names,
                        const std::vector<std::vector<std::size_t>>& histograms, const FigureOptions& options = {});
