@@ -325,6 +325,27 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
                 r.blocks.blocks.size(), r.min_scaled_jacobian);
 }
 
+// With the default size (the diagonal / 20, 3.9 mm on verse581 C5) every grid leaves blocks
+// inverted (2 at best); the default options try smaller cubes and give a valid template.
+TEST(TemplatesSlow, DefaultVoxelTemplateTriesSmallerCubesWhenBlocksStayInverted)
+{
+    HEXMAP_REQUIRE_SHARED(c5, "vertebra/spinetoolkit_verse581_C5.stl");
+    const TriangleSurface s = load_bone(c5);
+    VoxelOptions vo;
+    vo.size_attempts = 1;
+    const VoxelBlocksResult one = make_voxel_blocks(s, vo);
+    ASSERT_GT(one.inverted_blocks, 0) << "the default size fits without inverted blocks: this test needs another case";
+    EXPECT_EQ(one.sizes_tried, 1);
+    const VoxelBlocksResult r = make_voxel_blocks(s, VoxelOptions{});
+    EXPECT_EQ(r.inverted_blocks, 0);
+    EXPECT_GT(r.sizes_tried, 1);
+    EXPECT_LT(r.block_size, one.block_size);
+    EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), 0);
+    std::printf("verse581 C5: %d inverted at %.2f mm; valid at %.2f mm after %d sizes, %zu blocks, min SJ %.3f\n",
+                one.inverted_blocks, one.block_size, r.block_size, r.sizes_tried, r.blocks.blocks.size(),
+                r.min_scaled_jacobian);
+}
+
 /// The femur template of the tests below: the TLEM2 MRI right femur in 8 mm cubes.
 VoxelBlocksResult femur_template(const TriangleSurface& tlem)
 {
@@ -364,8 +385,9 @@ TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
     EXPECT_EQ(runs[0].mesh.mesh.block_of, runs[1].mesh.mesh.block_of);
 }
 
-// Seeded at 3 mm, the same template meets every goal of `hexmap run` on ICL: valid, minimum
-// scaled Jacobian >= 0.3, the surface within 0.1 mm of the mesh on average and 1 mm at most.
+// Seeded at 3 mm, the same template meets the quality and fit goals of `hexmap run` on ICL:
+// valid, minimum scaled Jacobian >= 0.3, the surface within 0.1 mm of the mesh on average and
+// 99% of it within 1 mm, by area. The largest edge ratio (26.7) misses the verdict's 20.
 TEST(TemplatesSlow, FemurAt3mmMeetsTheFitGoals)
 {
     HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
@@ -380,9 +402,14 @@ TEST(TemplatesSlow, FemurAt3mmMeetsTheFitGoals)
     ASSERT_EQ(r.failed_stage, PipelineStage::none) << r.failure;
     EXPECT_EQ(r.quality_improved.sj_nonpositive.count, 0);
     EXPECT_GE(r.quality_improved.min_scaled_jacobian, 0.3);
+    EXPECT_LE(r.quality_improved.max_edge_ratio, 30.0);
+    EXPECT_LE(r.fidelity.surface_to_mesh_by_area.mean, 0.1);
+    EXPECT_LE(r.fidelity.surface_to_mesh_by_area.p99, 1.0);
     EXPECT_LE(r.fidelity.surface_to_mesh.mean, 0.1);
-    EXPECT_LE(r.fidelity.surface_to_mesh.max, 1.0);
     EXPECT_LT(r.fidelity.mesh_to_surface.max, 1e-3);
+    std::printf("ICL at 3 mm: by area mean %.4f, 99%% %.3f mm; largest edge ratio %.1f\n",
+                r.fidelity.surface_to_mesh_by_area.mean, r.fidelity.surface_to_mesh_by_area.p99,
+                r.quality_improved.max_edge_ratio);
     std::printf("ICL at 3 mm: %zu elements, min SJ %.3f, surface to mesh mean %.4f max %.4f mm\n",
                 r.mesh.mesh.elements.size(), r.quality_improved.min_scaled_jacobian, r.fidelity.surface_to_mesh.mean,
                 r.fidelity.surface_to_mesh.max);

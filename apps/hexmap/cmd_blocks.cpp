@@ -52,6 +52,9 @@ int run_blocks(const BlocksArgs& a, const Console& con)
                           v.grid_shift.x(), v.grid_shift.y(), v.grid_shift.z(), v.attempts);
             detail += shift;
         }
+        if (v.sizes_tried > 1)
+            detail += "; " + std::to_string(v.sizes_tried) + " cube sizes tried from the default (diagonal / 20) down, "
+                      "as blocks stayed inverted";
         blocks = std::move(v.blocks);
     } else {
         BlockStructure raw;
@@ -123,7 +126,9 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
         ->check(CLI::IsMember({"box", "ogrid", "voxel"}))
         ->capture_default_str();
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
-    c->add_option("--block-size", a->block_size, "voxel: cube edge in mm (default: diagonal/20)")->check(positive());
+    c->add_option("--block-size", a->block_size,
+                  "voxel: cube edge in mm (default: diagonal/20, or 0.8 and 0.64 times that when blocks stay inverted)")
+        ->check(positive());
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
     c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid about 16000 elements, box diagonal/30, voxel block size/2)")
         ->check(positive());

@@ -358,15 +358,12 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
 
 } // namespace
 
-VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options,
-                                    const ProgressCallback& progress)
+namespace {
+
+/// make_voxel_blocks at one block size (options.block_size > 0).
+VoxelBlocksResult voxel_blocks_at_size(const TriangleSurface& surface, const SurfaceIndex& index,
+                                       const VoxelOptions& options, const ProgressCallback& progress)
 {
-    if (surface.points.size() < 4 || surface.triangles.empty())
-        throw InvalidInput("a voxel template needs a surface");
-    if (options.block_size < 0 || options.element_size < 0 ||
-        !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5))
-        throw InvalidInput("voxel template: sizes must not be negative and the pillow thickness must be in (0, 0.5)");
-    const SurfaceIndex index(surface);
     // Which cubes a bone's thin parts fill depends on where the grid lies; a fit that leaves
     // blocks inverted is tried again on grids shifted by half a cube, and the best kept (fewest
     // inverted blocks, then the highest minimum scaled Jacobian; the first of equals).
@@ -401,6 +398,47 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
             (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
             best = std::move(r);
         best.attempts = static_cast<int>(i) + 1;
+        if (best.inverted_blocks == 0)
+            break;
+    }
+    return best;
+}
+
+} // namespace
+
+VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options,
+                                    const ProgressCallback& progress)
+{
+    if (surface.points.size() < 4 || surface.triangles.empty())
+        throw InvalidInput("a voxel template needs a surface");
+    if (options.block_size < 0 || options.element_size < 0 ||
+        !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1)
+        throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5) "
+                           "and size_attempts >= 1");
+    const SurfaceIndex index(surface);
+    if (options.block_size > 0) {
+        return voxel_blocks_at_size(surface, index, options, progress);
+    }
+    // The default size, and smaller ones while blocks stay inverted: a part thinner than the
+    // cubes (a lamina, a process) is what leaves them so, and smaller cubes follow it.
+    VoxelBlocksResult best;
+    VoxelOptions o = options;
+    o.block_size = index.diagonal() / 20.0;
+    for (int k = 0; k < options.size_attempts; ++k, o.block_size *= 0.8) {
+        if (k > 0) {
+            char text[120];
+            std::snprintf(text, sizeof text, "%d block(s) still inverted: trying %.2f mm cubes", best.inverted_blocks,
+                          o.block_size);
+            report(progress, MessageKind::info, text);
+        }
+        VoxelBlocksResult r = voxel_blocks_at_size(surface, index, o, progress);
+        r.attempts += k == 0 ? 0 : best.attempts;
+        if (k == 0 || r.inverted_blocks < best.inverted_blocks ||
+            (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
+            best = std::move(r);
+        else
+            best.attempts = r.attempts;
+        best.sizes_tried = k + 1;
         if (best.inverted_blocks == 0)
             break;
     }

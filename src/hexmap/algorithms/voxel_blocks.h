@@ -11,8 +11,9 @@ namespace hexmap {
 
 /// Options of make_voxel_blocks.
 struct VoxelOptions {
-    /// Edge of the grid's cubes in mm; 0: the bounding-box diagonal / 20. Holes narrower than
-    /// about one block (a foramen) close; wider ones stay open.
+    /// Edge of the grid's cubes in mm; 0: the bounding-box diagonal / 20, or smaller if blocks
+    /// stay inverted (size_attempts). Holes narrower than about one block (a foramen) close;
+    /// wider ones stay open.
     double block_size = 0;
     double element_size = 0; ///< mm, for the seeds; 0: block_size / 2
     bool pillow = true;      ///< add the layer of blocks under the surface (pillow_blocks)
@@ -21,6 +22,10 @@ struct VoxelOptions {
     /// When the fit leaves blocks inverted, try again on the grid shifted by half a cube (along
     /// each principal axis, then all three) and keep the best attempt.
     bool try_shifted_grids = true;
+    /// With the default block size (block_size 0): when blocks stay inverted on every grid, try
+    /// again with cubes 0.8 times as large, up to this many sizes in all, and keep the best
+    /// (fewest inverted, then the highest minimum). >= 1.
+    int size_attempts = 3;
 };
 
 /// Outcome of make_voxel_blocks.
@@ -35,7 +40,8 @@ struct VoxelBlocksResult {
     int inverted_blocks = 0;    ///< fitted blocks with scaled Jacobian <= 0 (should be none)
     double block_size = 0;      ///< mm, the cubes' edge (VoxelOptions::block_size or its default)
     Vec3 grid_shift = Vec3::Zero(); ///< of the grid kept, in cubes along the principal axes
-    int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids)
+    int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids), over all sizes
+    int sizes_tried = 1;        ///< block sizes tried (see VoxelOptions::size_attempts)
 };
 
 /// Makes a template for `surface` (closed, outward, mm): the cubes of a grid in the surface's
