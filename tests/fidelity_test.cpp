@@ -98,11 +98,7 @@ TEST(Fidelity, NinetyNinePercentByAreaLeavesOutASmallFarPart)
     ASSERT_FALSE(f.worst_misses.empty());
     EXPECT_NEAR(f.worst_misses[0].distance, 1.0, 1e-9);
     EXPECT_NEAR((f.worst_misses[0].point - Vec3(6.1 / 3, 6.1 / 3, 5)).norm(), 0, 1e-9);
-    EXPECT_LE(f.worst_misses.size(), 10u);
-    for (size_t i = 1; i < f.worst_misses.size(); ++i) {
-        EXPECT_LE(f.worst_misses[i].distance, f.worst_misses[i - 1].distance);
-        EXPECT_LT(f.worst_misses[i].distance, 1e-9);
-    }
+    EXPECT_EQ(f.worst_misses.size(), 1u); // the rest of the surface lies on the mesh
     ASSERT_EQ(f.vertex_distance.size(), q.s.points.size());
     EXPECT_NEAR(f.vertex_distance[static_cast<size_t>(t0)], 1.0, 1e-9);
 }

@@ -213,9 +213,6 @@ TEST(ImprovementTest, FurtherRoundsKeepTheBestAndStopWhenValid)
     EXPECT_THROW(improve_mesh(good, idx, {}, o), hexmap::InvalidInput);
 }
 
-// The corner node of a cube mesh slid along the top face, away from the corner: the mesh
-// cuts the corner off. Gap closing brings a node back onto the corner; without it the corner
-// stays cut.
 // A node of the top face pushed next to its neighbour: the elements between them have an edge of
 // 0.04 mm beside 1.4 mm ones (edge ratio about 35) and a scaled Jacobian that does not show it.
 // The relief moves it back towards its neighbours' mean; without it the element stays.
@@ -258,6 +255,9 @@ TEST(ImprovementTest, NearlyCollapsedElementsAreRelieved)
     }
 }
 
+// The corner node of a cube mesh slid along the top face, away from the corner: the mesh
+// cuts the corner off. Gap closing brings a node back onto the corner; without it the corner
+// stays cut.
 TEST(ImprovementTest, GapClosingPutsANodeBackOnACutCorner)
 {
     const TriangleSurface cube = cube_surface();

@@ -82,13 +82,16 @@ int run_figures(const FiguresArgs& a, const Console& con)
             hist.push_back(rep[key]["scaled_jacobian"]["histogram"].get<std::vector<std::size_t>>());
         }
     render::render_histograms(a.output / "c_scaled_jacobian_histogram.png", names, hist);
-    // Where the mesh misses the bone; the scale ends at the verdict's 1 mm unless less is missed.
+    // Where the mesh misses the bone; the scale ends at the verdict's 99% goal unless less is missed.
     const SurfaceFidelity fit = surface_fidelity(mesh, SurfaceIndex(target));
     double largest = 0;
     for (double d : fit.vertex_distance)
         largest = std::max(largest, d);
+    const double goal = rep.contains("options") && rep["options"].contains("goal_fit_p99_mm")
+                            ? rep["options"]["goal_fit_p99_mm"].get<double>()
+                            : 1.0;
     render::render_surface_distance(a.output / "d_surface_distance_to_mesh.png", target, fit.vertex_distance,
-                                    std::min(largest, 1.0));
+                                    std::min(largest, goal));
     return ok;
 }
 
@@ -134,6 +137,8 @@ std::string markdown_report(const RunArgs& a, const PipelineResult& r, const std
       << quality_table({"after meshing", "after improvement"}, {r.quality_meshed, r.quality_improved},
                        {nullptr, &r.fidelity})
       << "```\n\n## Where the mesh misses the bone most\n\n";
+    if (r.fidelity.worst_misses.empty())
+        o << "- none: the whole surface lies on the mesh\n";
     for (const SurfaceMiss& m : r.fidelity.worst_misses) {
         char line[160];
         std::snprintf(line, sizeof line, "- %.3f mm at (%.1f, %.1f, %.1f)\n", m.distance, m.point.x(), m.point.y(),
@@ -229,7 +234,8 @@ int run_run(const RunArgs& a, const Console& con)
             std::cerr << "hexmap: run failed at " << stage << ": " << why << " (" << kept << "; details in "
                       << (a.outdir / "run-failed.json").string() << ")\n";
         // A right-side template on a left bone maps as a reflection would have to: badly.
-        if ((stage == "mapping" || stage == "improvement") && a.mirror.empty())
+        if ((stage == "mapping" || stage == "improvement" || why.find("does not fit") != std::string::npos) &&
+            a.mirror.empty())
             std::cerr << "hexmap: if the target is the other side's bone (a left one for a right template), "
                          "mirror it with --mirror-target AXIS (the axis across the body, often x)\n";
         return code;
@@ -337,13 +343,16 @@ int run_run(const RunArgs& a, const Console& con)
         verdict.push_back("mean distance from the surface to the mesh, by area, " + std::to_string(by_area.mean) +
                           " mm > " + format_mm(a.goal_fit_mean));
     if (by_area.p99 > a.goal_fit_p99)
-        verdict.push_back("1% of the surface, by area, is more than " + std::to_string(by_area.p99) +
-                          " mm from the mesh (> " + format_mm(a.goal_fit_p99) + "; the mesh misses part of the bone)");
+        verdict.push_back("99% of the surface, by area, is within " + format_mm(by_area.p99) + " of the mesh (goal " +
+                          format_mm(a.goal_fit_p99) + "): the mesh misses part of the bone");
     // A nearly collapsed element (an edge of 0.02 mm beside 4 mm ones) has a fine scaled
     // Jacobian and is still useless for FE.
-    if (r.quality_improved.max_edge_ratio > a.goal_max_edge_ratio)
-        verdict.push_back("largest edge ratio " + std::to_string(r.quality_improved.max_edge_ratio) + " > " +
-                          std::to_string(a.goal_max_edge_ratio) + " (a nearly collapsed element)");
+    if (r.quality_improved.max_edge_ratio > a.goal_max_edge_ratio) {
+        char text[160];
+        std::snprintf(text, sizeof text, "largest edge ratio %.1f > %.1f (a nearly collapsed element)",
+                      r.quality_improved.max_edge_ratio, a.goal_max_edge_ratio);
+        verdict.push_back(text);
+    }
 
     const auto& reg = r.map.registration;
     report["mirror_target"] = a.mirror.empty() ? json(nullptr) : json(a.mirror);

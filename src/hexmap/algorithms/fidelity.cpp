@@ -70,9 +70,9 @@ SurfaceFidelity surface_fidelity(const HexMesh& mesh, const SurfaceIndex& surfac
         std::sort(order.begin(), order.end(), [&](size_t x, size_t y) {
             return da[x].first > da[y].first || (da[x].first == da[y].first && x < y);
         });
-        const double apart = 0.02 * surface.diagonal();
+        const double apart = 0.02 * surface.diagonal(), on_mesh = 1e-6 * surface.diagonal();
         for (size_t i : order) {
-            if (f.worst_misses.size() >= 10)
+            if (f.worst_misses.size() >= 10 || da[i].first <= on_mesh)
                 break;
             bool near_listed = false;
             for (const SurfaceMiss& m : f.worst_misses)

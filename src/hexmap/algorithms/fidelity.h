@@ -38,8 +38,9 @@ struct SurfaceFidelity {
     double mesh_volume = 0;        ///< mm^3, enclosed by the mesh boundary
     double surface_volume = 0;     ///< mm^3, enclosed by the surface
     double volume_ratio = 0;       ///< mesh_volume / surface_volume
-    /// The places farthest from the mesh, farthest first: at most 10 triangle centroids, each
-    /// at least 2% of the surface's size from those before it (so one pit is listed once).
+    /// The places farthest from the mesh, farthest first: at most 10 triangle centroids off the
+    /// mesh (by more than 1e-6 of the surface's size), each at least 2% of that size from those
+    /// before it (so one pit is listed once).
     std::vector<SurfaceMiss> worst_misses;
     /// mm, per surface vertex: distance to the mesh boundary (-1 for a vertex of no triangle).
     std::vector<double> vertex_distance;

@@ -34,6 +34,14 @@ double worst_around(const HexMesh& m, const std::vector<int>& elements)
     return w;
 }
 
+int inverted_around(const HexMesh& m, const std::vector<int>& elements)
+{
+    int n = 0;
+    for (int e : elements)
+        n += hex_scaled_jacobian(hex::corners_of(m.points, m.elements[e])) <= 0;
+    return n;
+}
+
 double largest_edge_ratio_around(const HexMesh& m, const std::vector<int>& elements)
 {
     double w = 1;
@@ -102,6 +110,23 @@ std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vect
     return moved_nodes;
 }
 
+/// Sets r.goal_reached, below_goal_count and below_goal (the worst 100, worst first) for `mesh`.
+void list_below_goal(const HexMesh& mesh, double target, ImproveResult& r)
+{
+    r.goal_reached = r.min_sj_after >= target;
+    std::vector<std::pair<double, int>> bad;
+    for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e) {
+        const double q = hex_scaled_jacobian(hex::corners_of(mesh.points, mesh.elements[e]));
+        if (q < target)
+            bad.emplace_back(q, e);
+    }
+    std::sort(bad.begin(), bad.end());
+    r.below_goal_count = static_cast<int>(bad.size());
+    r.below_goal.clear();
+    for (size_t i = 0; i < bad.size() && i < 100; ++i)
+        r.below_goal.push_back(bad[i].second);
+}
+
 /// Relief of nearly collapsed elements (see ImproveOptions::max_edge_ratio): for each element
 /// whose edge ratio is above `limit`, the ends of its shortest edge try the mean of their edge
 /// neighbours (a surface node of its surface neighbours, put back on the surface), whole, half
@@ -148,12 +173,19 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                 mean /= count;
                 const Vec3 x0 = m.points[v];
                 const double ratio0 = largest_edge_ratio_around(m, incident[v]);
-                const double sj_floor = std::min(floor, worst_around(m, incident[v]));
+                const double local = worst_around(m, incident[v]);
+                const int inverted0 = inverted_around(m, incident[v]);
+                // Not below the floor, nor below where the node's elements are; and a node whose
+                // elements are all valid keeps them valid.
+                double sj_floor = std::min(floor, local);
+                if (local > 0)
+                    sj_floor = std::max(sj_floor, std::min(local, 1e-3));
                 bool done = false;
                 for (const double f : {1.0, 0.5, 0.25}) {
                     const Vec3 x = x0 + f * (mean - x0);
                     m.points[v] = on[v] ? surface.closest_point(x).point : x;
-                    if (largest_edge_ratio_around(m, incident[v]) < ratio0 && worst_around(m, incident[v]) >= sj_floor) {
+                    if (largest_edge_ratio_around(m, incident[v]) < ratio0 && worst_around(m, incident[v]) >= sj_floor &&
+                        inverted_around(m, incident[v]) <= inverted0) {
                         done = true;
                         break;
                     }
@@ -278,17 +310,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
         r.kept_input = true;
         min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
     }
-    r.goal_reached = r.min_sj_after >= options.target_min_sj;
-    std::vector<std::pair<double, int>> bad;
-    for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e) {
-        const double q = hex_scaled_jacobian(hex::corners_of(mesh.points, mesh.elements[e]));
-        if (q < options.target_min_sj)
-            bad.emplace_back(q, e);
-    }
-    std::sort(bad.begin(), bad.end());
-    r.below_goal_count = static_cast<int>(bad.size());
-    for (size_t i = 0; i < bad.size() && i < 100; ++i)
-        r.below_goal.push_back(bad[i].second);
+    list_below_goal(mesh, options.target_min_sj, r);
     return r;
 }
 
@@ -302,6 +324,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     if (!(options.restart_below_sj >= 0 && options.restart_below_sj < 1))
         throw InvalidInput("improvement: restart_below_sj must be in [0, 1), got " +
                            std::to_string(options.restart_below_sj));
+    if (!(options.max_edge_ratio == 0 || options.max_edge_ratio >= 1))
+        throw InvalidInput("improvement: max_edge_ratio must be 0 (off) or >= 1, got " +
+                           std::to_string(options.max_edge_ratio));
     if (!(options.gap_max_edge_ratio >= 1))
         throw InvalidInput("improvement: gap_max_edge_ratio must be >= 1, got " +
                            std::to_string(options.gap_max_edge_ratio));
@@ -382,14 +407,18 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
             for (int v : mesh.elements[e])
                 incident[v].push_back(e);
-        // Quality may not fall below the goal (or the mesh's minimum, if that is lower).
+        // Quality may not fall below the goal, nor below the input's minimum, nor below the
+        // mesh's minimum where that is lower.
         double min_sj = 0;
         int inverted = 0;
         min_and_inverted(mesh, min_sj, inverted);
-        r.collapse_relief_moves = relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
-                                                    std::min(options.target_min_sj, min_sj), 10);
+        r.collapse_relief_moves =
+            relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
+                              std::min(min_sj, std::max(options.target_min_sj, r.min_sj_input)), 10);
         if (r.collapse_relief_moves > 0) {
             min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
+            list_below_goal(mesh, options.target_min_sj, r);
+            r.kept_input = false;
             report(progress, MessageKind::info,
                    "nearly collapsed elements: " + std::to_string(r.collapse_relief_moves) + " node move(s)");
         }

@@ -36,13 +36,14 @@ struct ImproveOptions {
     /// elements around the node above this, or above what it was if that is more: pulled onto
     /// a surface vertex next to another node, a node leaves a nearly collapsed element whose
     /// scaled Jacobian does not show it. >= 1.
-    double gap_max_edge_ratio = 10.0;
+    double gap_max_edge_ratio = 20.0;
     int gap_passes = 6;       ///< passes of gap closing (each rebuilds the mesh boundary)
     /// After the rounds, elements whose edge ratio (longest over shortest edge) is above this
     /// have the ends of their shortest edge moved towards their neighbours' mean (on the surface
     /// for surface nodes), where that lowers the ratio around the node without taking its
     /// worst scaled Jacobian below `target_min_sj` (or the mesh's minimum, if lower). Nearly
-    /// collapsed elements have a fine scaled Jacobian and are useless for FE. 0: off.
+    /// collapsed elements have a fine scaled Jacobian and are useless for FE. Up to 10 passes;
+    /// no move lowers the input's minimum scaled Jacobian or inverts an element. 0 (off) or >= 1.
     double max_edge_ratio = 20.0;
     /// When elements are still inverted after a round (all of the above), or the minimum scaled
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at

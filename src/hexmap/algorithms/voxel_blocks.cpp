@@ -431,7 +431,14 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
                           o.block_size);
             report(progress, MessageKind::info, text);
         }
-        VoxelBlocksResult r = voxel_blocks_at_size(surface, index, o, progress);
+        VoxelBlocksResult r;
+        try {
+            r = voxel_blocks_at_size(surface, index, o, progress);
+        } catch (const InvalidInput&) {
+            if (k == 0)
+                throw;
+            break; // no grid at this size: keep the best so far
+        }
         r.attempts += k == 0 ? 0 : best.attempts;
         if (k == 0 || r.inverted_blocks < best.inverted_blocks ||
             (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
