@@ -545,8 +545,8 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_option("--placement", a->placement,
                   "where the mesh nodes come from: `blocks`, the mapped blocks meshed on the target; `carried`, "
                   "the template meshed on its own surface and carried onto the target by a non-rigid surface "
-                  "registration, so that node i lands nearer the same anatomical point on every subject (better "
-                  "correspondence on phalanges; on femurs its meshes are poorer)")
+                  "registration, so that node i lands nearer the same anatomical point on every subject than with "
+                  "`blocks` (measured on phalanges; on femurs its meshes are poorer)")
         ->check(CLI::IsMember({"blocks", "carried"}))
         ->capture_default_str();
     c->add_flag("--no-figures", a->no_figures, "skip the pictures");
