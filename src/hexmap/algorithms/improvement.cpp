@@ -8,6 +8,7 @@
 
 #include "hexmap/algorithms/block_topology.h"
 #include "hexmap/algorithms/enclose.h"
+#include "hexmap/algorithms/harmonic.h"
 #include "hexmap/algorithms/quality.h"
 #include "hexmap/core/errors.h"
 
@@ -136,16 +137,8 @@ void list_below_goal(const HexMesh& mesh, double target, ImproveResult& r)
 int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector<std::vector<int>>& incident,
                       const SurfaceIndex& surface, double limit, double floor, int passes)
 {
-    std::vector<std::vector<int>> neighbours(m.points.size());
-    for (const Hex& h : m.elements)
-        for (const auto& ed : hex::edges) {
-            neighbours[h[ed[0]]].push_back(h[ed[1]]);
-            neighbours[h[ed[1]]].push_back(h[ed[0]]);
-        }
-    for (auto& n : neighbours) {
-        std::sort(n.begin(), n.end());
-        n.erase(std::unique(n.begin(), n.end()), n.end());
-    }
+    const std::vector<std::vector<int>> neighbours =
+        hex_edge_neighbours(m.elements, static_cast<int>(m.points.size()));
     int kept = 0;
     for (int pass = 0; pass < passes; ++pass) {
         int moved = 0;
