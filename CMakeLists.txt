@@ -56,6 +56,7 @@ add_library(hexmap
   src/hexmap/algorithms/displacement.cpp
   src/hexmap/algorithms/linear_program.cpp
   src/hexmap/algorithms/hex_optimization.cpp
+  src/hexmap/algorithms/untangle.cpp
   src/hexmap/algorithms/harmonic.cpp
   src/hexmap/algorithms/morph.cpp
   src/hexmap/algorithms/mapping.cpp

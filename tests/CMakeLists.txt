@@ -20,6 +20,7 @@ add_executable(hexmap_tests
   cli_test.cpp
   templates_test.cpp
   correspondence_test.cpp
+  untangle_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)

@@ -70,13 +70,14 @@ int inverted_count(const HexMesh& m)
 }
 
 /// Options too small for one round to untangle tangled_box(777, 1.8): one sweep, no restarts,
-/// no linear-programming round.
+/// no global untangling, no linear-programming round.
 ImproveOptions one_sweep_options()
 {
     ImproveOptions o;
     o.max_sweeps = 1;
     o.restarts = 0;
     o.lp_round = false;
+    o.global_untangling = false;
     return o;
 }
 
@@ -135,6 +136,36 @@ TEST(ImprovementTest, UntanglesATangledMesh)
     EXPECT_GT(min_sj(m), 0.3);
     for (int v : t.exterior_vertices)
         EXPECT_LT(idx.closest_point(m.points[v]).distance, 1e-3);
+}
+
+// When the rounds leave elements inverted, global untangling moves the vertices around them
+// together, with the boundary on the surface; kept because it is better. A valid mesh does not
+// get it.
+TEST(ImprovementTest, GlobalUntanglingFinishesWhatTheRoundsLeave)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    const HexMesh tangled = tangled_box(777, 1.8);
+    ImproveOptions o = one_sweep_options();
+    HexMesh without = tangled;
+    const ImproveResult r0 = improve_mesh(without, idx, {}, o);
+    ASSERT_GT(r0.inverted_after, 0);
+    EXPECT_EQ(r0.untangling_runs, 0);
+    o.global_untangling = true;
+    HexMesh with = tangled;
+    const ImproveResult r1 = improve_mesh(with, idx, {}, o);
+    EXPECT_GE(r1.untangling_runs, 1);
+    EXPECT_TRUE(r1.untangling_kept);
+    EXPECT_EQ(r1.untangling.inverted_before, r0.inverted_after);
+    EXPECT_EQ(r1.inverted_after, 0);
+    EXPECT_EQ(inverted_count(with), 0);
+    EXPECT_GT(r1.min_sj_after, 0.2);
+    const HexTopology t = hex_topology(with.elements, static_cast<int>(with.points.size()));
+    for (int v : t.exterior_vertices)
+        EXPECT_LT(idx.closest_point(with.points[v]).distance, 1e-9);
+    HexMesh good = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    const ImproveResult g = improve_mesh(good, idx, {}, o);
+    EXPECT_EQ(g.untangling_runs, 0);
 }
 
 // When the rounds leave elements inverted, a last round with the optimiser's linear-programming

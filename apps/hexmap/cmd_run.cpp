@@ -310,7 +310,11 @@ int run_run(const RunArgs& a, const Console& con)
     case PipelineStage::improvement: {
         // Where the elements are that could not be made valid, and on request the mesh itself,
         // under names that do not look like a result.
-        const json details = {{"quality_improved", quality_json(r.quality_improved)}};
+        const json details = {{"quality_improved", quality_json(r.quality_improved)},
+                              {"global_untangling",
+                               {{"runs", r.improvement.untangling_runs},
+                                {"inverted_before", r.improvement.untangling.inverted_before},
+                                {"inverted_after", r.improvement.untangling.inverted_after}}}};
         std::string kept;
         if (a.keep_failed) {
             io::write_blocks(a.outdir / "failed-blocks.vtk", r.map.blocks);
@@ -406,6 +410,13 @@ int run_run(const RunArgs& a, const Console& con)
                              {"lp_round_kept", r.improvement.lp_round_kept},
                              {"gap_moves", r.improvement.gap_moves},
                              {"collapse_relief_moves", r.improvement.collapse_relief_moves},
+                             {"global_untangling",
+                              {{"runs", r.improvement.untangling_runs},
+                               {"kept", r.improvement.untangling_kept},
+                               {"region_elements", r.improvement.untangling.region_elements},
+                               {"moving_vertices", r.improvement.untangling.moving_vertices},
+                               {"inverted_before", r.improvement.untangling.inverted_before},
+                               {"inverted_after", r.improvement.untangling.inverted_after}}},
                              {"boundary_slide", distance_json(r.improvement.boundary_slide)}};
     report["quality_meshed"] = quality_json(r.quality_meshed);
     report["quality_improved"] = quality_json(r.quality_improved);

@@ -446,6 +446,7 @@ public:
         int stalled = 0;
         std::vector<char> dirty(pts_.size(), 1);
         double best_min = r.min_quality_before;
+        int best_inv = r.inverted_before;
         int best_sweep = 0;
         for (r.sweeps = 0; r.sweeps < opt_.max_sweeps; ++r.sweeps) {
             if (!any_bad)
@@ -480,11 +481,14 @@ public:
             }
             stalled = 0;
             any_bad = mark_bad();
-            // Stop when nothing is inverted and the worst element has not gained for a while.
-            if (m > best_min + 1e-3) {
-                best_min = m;
+            // Stop when the worst element has not gained for a while (with inverted elements
+            // left, when their number has not fallen either, for three times as long: moves
+            // that go on shuffling the same tangle gain nothing but time).
+            if (m > best_min + 1e-3 || inv < best_inv) {
+                best_min = std::max(best_min, m);
+                best_inv = std::min(best_inv, inv);
                 best_sweep = r.sweeps;
-            } else if (inv == 0 && r.sweeps - best_sweep >= opt_.patience) {
+            } else if (r.sweeps - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
                 break;
             }
             if (progress && (r.sweeps % 10) == 9) {

@@ -10,6 +10,7 @@
 #include "hexmap/algorithms/enclose.h"
 #include "hexmap/algorithms/harmonic.h"
 #include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/untangle.h"
 #include "hexmap/core/errors.h"
 
 namespace hexmap {
@@ -367,6 +368,48 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             break;
         }
     }
+    // Per-vertex moves lock where every move of a vertex would invert a neighbour: then the
+    // vertices around the inverted elements move together (untangle.h), and the optimiser
+    // raises the minimum from there; kept only if better.
+    if (options.global_untangling && best_r.inverted_after > 0) {
+        mesh.points = best;
+        const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
+        const std::vector<char>& on = surface_nodes.empty() ? topo.is_exterior : surface_nodes;
+        std::vector<VertexRole> roles(mesh.points.size(), VertexRole::free);
+        for (size_t i = 0; i < on.size(); ++i)
+            if (on[i])
+                roles[i] = VertexRole::on_surface;
+        HexOptimizationOptions o;
+        o.target_quality = options.target_min_sj;
+        o.max_sweeps = options.max_sweeps;
+        // Untangling and polishing take turns while they gain.
+        for (int pass = 0; pass < 8 && best_r.inverted_after > 0; ++pass) {
+            const UntangleResult u = untangle_hexes(mesh.points, mesh.elements, roles, &surface, {}, progress);
+            if (pass == 0)
+                r.untangling = u;
+            r.untangling.inverted_after = u.inverted_after;
+            r.untangling.min_sj_after = u.min_sj_after;
+            r.untangling.outer_iterations += pass == 0 ? 0 : u.outer_iterations;
+            ++r.untangling_runs;
+            const HexOptimizationResult polished =
+                optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
+            ImproveResult x = best_r;
+            min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
+            x.optimization = polished;
+            x.goal_reached = x.min_sj_after >= options.target_min_sj;
+            report(progress, MessageKind::info,
+                   "global untangling: " + std::to_string(best_r.inverted_after) + " -> " +
+                       std::to_string(x.inverted_after) + " inverted element(s)" + (better(x, best_r) ? "" : "; not kept"));
+            if (!better(x, best_r)) {
+                mesh.points = best;
+                break;
+            }
+            list_below_goal(mesh, options.target_min_sj, x);
+            best = mesh.points;
+            best_r = x;
+            r.untangling_kept = true;
+        }
+    }
     if (options.lp_round && best_r.inverted_after > 0) {
         report(progress, MessageKind::info,
                "improvement: " + std::to_string(best_r.inverted_after) +
@@ -380,7 +423,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             r.lp_round_kept = true;
         }
     }
-    if (r.rounds > 1) {
+    if (r.rounds > 1 || r.untangling_kept) {
         mesh.points = best;
         r.min_sj_after = best_r.min_sj_after;
         r.inverted_after = best_r.inverted_after;

@@ -9,6 +9,7 @@
 #include "hexmap/algorithms/fidelity.h"
 #include "hexmap/algorithms/hex_optimization.h"
 #include "hexmap/algorithms/spatial.h"
+#include "hexmap/algorithms/untangle.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 
@@ -60,6 +61,11 @@ struct ImproveOptions {
     /// (HexOptimizationOptions::lp_moves); kept only if it is better (fewer inverted, then a
     /// higher minimum), so no result gets worse.
     bool lp_round = true;
+    /// When the rounds leave elements inverted, the vertices around them move together
+    /// (untangle_hexes: a foldover-free energy minimised over all of them at once, surface
+    /// nodes sliding on the surface), then the optimiser runs again; kept only if better (fewer
+    /// inverted, then a higher minimum). Before the linear-programming round.
+    bool global_untangling = true;
 };
 
 /// Outcome of improve_mesh.
@@ -76,6 +82,9 @@ struct ImproveResult {
     int rounds = 1;            ///< rounds run (1 + restarts used, + the linear-programming round)
     bool lp_round_kept = false; ///< the linear-programming round was run and was better
     HexOptimizationResult optimization;
+    int untangling_runs = 0;   ///< times global untangling ran (ImproveOptions::global_untangling)
+    UntangleResult untangling; ///< what it did: before as at its first run, after as at its last
+    bool untangling_kept = false; ///< its result was better and was kept
     /// mm, how far the surface nodes moved from where they were given (along the surface, as a
     /// straight distance): what improvement did to where mapping put them
     DistanceStats boundary_slide;
