@@ -46,32 +46,32 @@ add_library(hexmap
   src/hexmap/io/read_abaqus.cpp
   src/hexmap/io/read_febio.cpp
   src/hexmap/io/read_gmsh.cpp
-  # algorithms: one per file
+  # algorithms: one per file, a folder per stage of the pipeline
   src/hexmap/algorithms/spatial.cpp
-  src/hexmap/algorithms/surface_check.cpp
-  src/hexmap/algorithms/block_topology.cpp
-  src/hexmap/algorithms/registration.cpp
-  src/hexmap/algorithms/thin_plate_spline.cpp
-  src/hexmap/algorithms/enclose.cpp
-  src/hexmap/algorithms/displacement.cpp
-  src/hexmap/algorithms/linear_program.cpp
-  src/hexmap/algorithms/hex_optimization.cpp
-  src/hexmap/algorithms/untangle.cpp
-  src/hexmap/algorithms/harmonic.cpp
-  src/hexmap/algorithms/morph.cpp
-  src/hexmap/algorithms/mapping.cpp
-  src/hexmap/algorithms/seeding.cpp
-  src/hexmap/algorithms/block_templates.cpp
-  src/hexmap/algorithms/voxel_blocks.cpp
-  src/hexmap/algorithms/meshing.cpp
-  src/hexmap/algorithms/quality.cpp
-  src/hexmap/algorithms/fidelity.cpp
-  src/hexmap/algorithms/correspondence.cpp
-  src/hexmap/algorithms/carried_mesh.cpp
-  src/hexmap/algorithms/surface_registration.cpp
-  src/hexmap/algorithms/improvement.cpp
+  src/hexmap/algorithms/registration/registration.cpp
+  src/hexmap/algorithms/registration/surface_registration.cpp
+  src/hexmap/algorithms/registration/mirror.cpp
+  src/hexmap/algorithms/morph/morph.cpp
+  src/hexmap/algorithms/morph/enclose.cpp
+  src/hexmap/algorithms/morph/displacement.cpp
+  src/hexmap/algorithms/morph/thin_plate_spline.cpp
+  src/hexmap/algorithms/morph/harmonic.cpp
+  src/hexmap/algorithms/morph/mapping.cpp
+  src/hexmap/algorithms/meshing/block_topology.cpp
+  src/hexmap/algorithms/meshing/seeding.cpp
+  src/hexmap/algorithms/meshing/meshing.cpp
+  src/hexmap/algorithms/meshing/carried_mesh.cpp
+  src/hexmap/algorithms/improvement/linear_program.cpp
+  src/hexmap/algorithms/improvement/hex_optimization.cpp
+  src/hexmap/algorithms/improvement/untangle.cpp
+  src/hexmap/algorithms/improvement/improvement.cpp
+  src/hexmap/algorithms/templates/block_templates.cpp
+  src/hexmap/algorithms/templates/voxel_blocks.cpp
+  src/hexmap/algorithms/quality/quality.cpp
+  src/hexmap/algorithms/quality/fidelity.cpp
+  src/hexmap/algorithms/quality/correspondence.cpp
+  src/hexmap/algorithms/quality/surface_check.cpp
   src/hexmap/algorithms/pipeline.cpp
-  src/hexmap/algorithms/mirror.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)
 target_compile_features(hexmap PUBLIC cxx_std_20)

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "hexmap/algorithms/pipeline.h"
-#include "hexmap/algorithms/mapping.h"
-#include "hexmap/algorithms/surface_check.h"
-#include "hexmap/algorithms/voxel_blocks.h"
+#include "hexmap/algorithms/morph/mapping.h"
+#include "hexmap/algorithms/quality/surface_check.h"
+#include "hexmap/algorithms/templates/voxel_blocks.h"
 #include "hexmap/io/io.h"
 
 namespace fs = std::filesystem;

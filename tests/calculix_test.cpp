@@ -16,8 +16,8 @@
 
 #include "fe_test_util.h"
 #include "hexmap/algorithms/pipeline.h"
-#include "hexmap/algorithms/registration.h"
-#include "hexmap/algorithms/surface_check.h"
+#include "hexmap/algorithms/registration/registration.h"
+#include "hexmap/algorithms/quality/surface_check.h"
 #include "hexmap/io/fe_export.h"
 #include "hexmap/io/io.h"
 #include "test_data.h"

@@ -16,12 +16,12 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridReader.h>
 
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/io/io.h"
 #include "hexmap/io/mesh_io.h"
-#include "hexmap/algorithms/block_templates.h"
-#include "hexmap/algorithms/seeding.h"
-#include "hexmap/algorithms/meshing.h"
+#include "hexmap/algorithms/templates/block_templates.h"
+#include "hexmap/algorithms/meshing/seeding.h"
+#include "hexmap/algorithms/meshing/meshing.h"
 #include "fixtures.h"
 #include "test_data.h"
 

@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
-#include "hexmap/algorithms/carried_mesh.h"
-#include "hexmap/algorithms/correspondence.h"
-#include "hexmap/algorithms/meshing.h"
+#include "hexmap/algorithms/meshing/carried_mesh.h"
+#include "hexmap/algorithms/quality/correspondence.h"
+#include "hexmap/algorithms/meshing/meshing.h"
 #include "hexmap/algorithms/pipeline.h"
-#include "hexmap/algorithms/surface_registration.h"
+#include "hexmap/algorithms/registration/surface_registration.h"
 #include "hexmap/core/errors.h"
 
 namespace hexmap {

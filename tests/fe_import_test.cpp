@@ -12,7 +12,7 @@
 #include <unistd.h>
 
 #include "fe_test_util.h"
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/fe_export.h"
 #include "hexmap/io/mesh_io.h"

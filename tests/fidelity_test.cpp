@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
-#include "hexmap/algorithms/fidelity.h"
-#include "hexmap/algorithms/meshing.h"
+#include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/meshing/meshing.h"
 
 namespace hexmap {
 namespace {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "hexmap/algorithms/block_topology.h"
+#include "hexmap/algorithms/meshing/block_topology.h"
 #include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/surface.h"

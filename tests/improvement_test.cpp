@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
-#include "hexmap/algorithms/block_topology.h"
-#include "hexmap/algorithms/enclose.h"
-#include "hexmap/algorithms/hex_optimization.h"
-#include "hexmap/algorithms/improvement.h"
-#include "hexmap/algorithms/meshing.h"
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/morph/enclose.h"
+#include "hexmap/algorithms/improvement/hex_optimization.h"
+#include "hexmap/algorithms/improvement/improvement.h"
+#include "hexmap/algorithms/meshing/meshing.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
 
 namespace hexmap {

@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "hexmap/algorithms/linear_program.h"
+#include "hexmap/algorithms/improvement/linear_program.h"
 #include "hexmap/core/errors.h"
 
 using namespace hexmap;

@@ -1,6 +1,6 @@
 // Hex quality metrics against analytic values (table-driven, named cases in the manner of
 // Verdict's unit tests) and against VTK's vtkMeshQuality on IA-FEMesh's FullMesh.vtk.
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/quality/quality.h"
 
 #include <cmath>
 #include <iostream>

@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
-#include "hexmap/algorithms/registration.h"
-#include "hexmap/algorithms/surface_check.h"
+#include "hexmap/algorithms/registration/registration.h"
+#include "hexmap/algorithms/quality/surface_check.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/io.h"
 #include "test_data.h"

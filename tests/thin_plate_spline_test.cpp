@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "hexmap/algorithms/thin_plate_spline.h"
+#include "hexmap/algorithms/morph/thin_plate_spline.h"
 #include "hexmap/core/errors.h"
 
 namespace hexmap {

@@ -3,11 +3,11 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
-#include "hexmap/algorithms/block_topology.h"
-#include "hexmap/algorithms/hex_optimization.h"
-#include "hexmap/algorithms/meshing.h"
-#include "hexmap/algorithms/quality.h"
-#include "hexmap/algorithms/untangle.h"
+#include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/improvement/hex_optimization.h"
+#include "hexmap/algorithms/meshing/meshing.h"
+#include "hexmap/algorithms/quality/quality.h"
+#include "hexmap/algorithms/improvement/untangle.h"
 #include "hexmap/core/errors.h"
 
 namespace hexmap {

@@ -6,10 +6,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "hexmap/algorithms/block_topology.h"
-#include "hexmap/algorithms/registration.h"
-#include "hexmap/algorithms/seeding.h"
-#include "hexmap/algorithms/surface_check.h"
+#include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/registration/registration.h"
+#include "hexmap/algorithms/meshing/seeding.h"
+#include "hexmap/algorithms/quality/surface_check.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
 #include "hexmap/io/io.h"

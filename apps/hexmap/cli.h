@@ -10,10 +10,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "hexmap/algorithms/quality.h"
-#include "hexmap/algorithms/fidelity.h"
-#include "hexmap/algorithms/improvement.h"
-#include "hexmap/algorithms/registration.h"
+#include "hexmap/algorithms/quality/quality.h"
+#include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/improvement/improvement.h"
+#include "hexmap/algorithms/registration/registration.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 #include "hexmap/core/surface.h"

@@ -2,11 +2,11 @@
 #include <cstdio>
 
 #include "cli.h"
-#include "hexmap/algorithms/block_templates.h"
-#include "hexmap/algorithms/fidelity.h"
-#include "hexmap/algorithms/mapping.h"
-#include "hexmap/algorithms/seeding.h"
-#include "hexmap/algorithms/voxel_blocks.h"
+#include "hexmap/algorithms/templates/block_templates.h"
+#include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/morph/mapping.h"
+#include "hexmap/algorithms/meshing/seeding.h"
+#include "hexmap/algorithms/templates/voxel_blocks.h"
 #include "hexmap/io/io.h"
 
 namespace hexmap::cli {

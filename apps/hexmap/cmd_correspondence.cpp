@@ -3,7 +3,7 @@
 #include <cstdio>
 
 #include "cli.h"
-#include "hexmap/algorithms/correspondence.h"
+#include "hexmap/algorithms/quality/correspondence.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/mesh_io.h"
 

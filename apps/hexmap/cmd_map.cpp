@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "cli.h"
-#include "hexmap/algorithms/mapping.h"
+#include "hexmap/algorithms/morph/mapping.h"
 #include "hexmap/io/io.h"
 #include "hexmap/version.h"
 

@@ -4,11 +4,11 @@
 #include <iostream>
 
 #include "cli.h"
-#include "hexmap/algorithms/block_templates.h"
-#include "hexmap/algorithms/improvement.h"
-#include "hexmap/algorithms/mapping.h"
-#include "hexmap/algorithms/meshing.h"
-#include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/templates/block_templates.h"
+#include "hexmap/algorithms/improvement/improvement.h"
+#include "hexmap/algorithms/morph/mapping.h"
+#include "hexmap/algorithms/meshing/meshing.h"
+#include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/mesh_io.h"
 #include "hexmap/version.h"

@@ -11,10 +11,10 @@
 #include <unistd.h>
 
 #include "cli.h"
-#include "hexmap/algorithms/block_topology.h"
-#include "hexmap/algorithms/mirror.h"
+#include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/registration/mirror.h"
 #include "hexmap/algorithms/pipeline.h"
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
 #include "hexmap/io/io.h"

@@ -3,9 +3,9 @@
 #include <chrono>
 #include <cmath>
 
-#include "hexmap/algorithms/block_templates.h"
-#include "hexmap/algorithms/carried_mesh.h"
-#include "hexmap/algorithms/seeding.h"
+#include "hexmap/algorithms/templates/block_templates.h"
+#include "hexmap/algorithms/meshing/carried_mesh.h"
+#include "hexmap/algorithms/meshing/seeding.h"
 
 namespace hexmap {
 

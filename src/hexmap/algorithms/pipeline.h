@@ -5,12 +5,12 @@
 #include <string>
 #include <vector>
 
-#include "hexmap/algorithms/fidelity.h"
-#include "hexmap/algorithms/improvement.h"
-#include "hexmap/algorithms/mapping.h"
-#include "hexmap/algorithms/meshing.h"
-#include "hexmap/algorithms/quality.h"
-#include "hexmap/algorithms/surface_registration.h"
+#include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/improvement/improvement.h"
+#include "hexmap/algorithms/morph/mapping.h"
+#include "hexmap/algorithms/meshing/meshing.h"
+#include "hexmap/algorithms/quality/quality.h"
+#include "hexmap/algorithms/registration/surface_registration.h"
 
 namespace hexmap {
 

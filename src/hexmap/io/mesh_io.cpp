@@ -4,7 +4,7 @@
 #include <cctype>
 #include <cmath>
 
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/fe_import.h"
 

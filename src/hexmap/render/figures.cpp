@@ -31,7 +31,7 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkWindowToImageFilter.h>
 
-#include "hexmap/algorithms/quality.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
 

@@ -1,0 +1,101 @@
+#pragma once
+/// \file improvement.h
+/// \brief Mesh improvement with the boundary kept on the bone surface: boundary nodes are put on
+/// the surface, then untangling and quality optimisation (hex_optimization.h) move interior
+/// nodes freely and slide boundary nodes on the surface.
+
+#include <vector>
+
+#include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/improvement/hex_optimization.h"
+#include "hexmap/algorithms/spatial.h"
+#include "hexmap/algorithms/improvement/untangle.h"
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+
+namespace hexmap {
+
+/// Options of improve_mesh.
+struct ImproveOptions {
+    double target_min_sj = 0.5; ///< goal for the minimum scaled Jacobian, [0, 1)
+    int max_sweeps = 300;       ///< passes over the vertices of elements below the goal
+    bool project_boundary = true; ///< first move boundary nodes onto the surface (closest point)
+    /// Passes of surface coverage relaxation: each boundary node moves (on the surface) halfway
+    /// to the area centroid of the surface points nearer to it than to any other boundary node
+    /// (a Lloyd step on the surface), so parts of the bone that no node reached pull nodes in.
+    int coverage_passes = 8;
+    /// Gap closing, after coverage relaxation: each surface vertex farther than this (mm) from
+    /// the mesh boundary pulls one of its nearest boundary nodes onto itself, or else as far
+    /// towards it on the surface (3/4, 1/2, 1/4 of the way) as keeps every element around that
+    /// node at a scaled Jacobian of at least `gap_min_sj` (a fixed level: a node whose elements
+    /// are below it moves only where that lifts them to it); after optimisation once more, those
+    /// nodes then staying where they are. This brings nodes onto sharp rims and into pits that
+    /// relaxation leaves short. 0: off.
+    double gap_distance = 0.5;
+    double gap_min_sj = 0.35; ///< see `gap_distance`, (0, 1)
+    /// A gap move may not take the largest edge ratio (longest over shortest edge) of the
+    /// elements around the node above this, or above what it was if that is more: pulled onto
+    /// a surface vertex next to another node, a node leaves a nearly collapsed element whose
+    /// scaled Jacobian does not show it. >= 1.
+    double gap_max_edge_ratio = 20.0;
+    int gap_passes = 6;       ///< passes of gap closing (each rebuilds the mesh boundary)
+    /// After the rounds, elements whose edge ratio (longest over shortest edge) is above this
+    /// have the ends of their shortest edge moved towards their neighbours' mean (on the surface
+    /// for surface nodes), where that lowers the ratio around the node without taking its
+    /// worst scaled Jacobian below `target_min_sj` (or the mesh's minimum, if lower). Nearly
+    /// collapsed elements have a fine scaled Jacobian and are useless for FE. Up to 10 passes;
+    /// no move lowers the input's minimum scaled Jacobian or inverts an element. 0 (off) or >= 1.
+    double max_edge_ratio = 20.0;
+    /// When elements are still inverted after a round (all of the above), or the minimum scaled
+    /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
+    /// most this many times: the boundary spread afresh and the optimiser's patience reset often
+    /// untangle what a round left. The best round is returned (fewest inverted elements, then
+    /// the highest minimum). A round that gains nothing ends the rounds, since the next would
+    /// start from the same mesh and repeat it. >= 0.
+    int restarts = 3;
+    /// Rounds go on (see `restarts`) while the minimum scaled Jacobian is below this, [0, 1);
+    /// 0: only while elements are inverted.
+    double restart_below_sj = 0.0;
+    /// When the rounds end with elements still inverted, one more round from the best mesh in
+    /// which the optimiser's polishing also uses linear-programming moves
+    /// (HexOptimizationOptions::lp_moves); kept only if it is better (fewer inverted, then a
+    /// higher minimum), so no result gets worse.
+    bool lp_round = true;
+    /// When the rounds leave elements inverted, the vertices around them move together
+    /// (untangle_hexes: a foldover-free energy minimised over all of them at once, surface
+    /// nodes sliding on the surface), then the optimiser runs again; kept only if better (fewer
+    /// inverted, then a higher minimum). Before the linear-programming round.
+    bool global_untangling = true;
+};
+
+/// Outcome of improve_mesh.
+struct ImproveResult {
+    double min_sj_input = 0;   ///< as given
+    double min_sj_before = 0;  ///< after putting the boundary on the surface, spreading it and gap closing
+    double min_sj_after = 0;
+    int inverted_input = 0;
+    int inverted_after = 0;
+    bool goal_reached = false; ///< min_sj_after >= target_min_sj
+    bool kept_input = false;   ///< the result was worse than the input, so the input was returned
+    int gap_moves = 0;         ///< moves of gap closing (a node may move in several passes)
+    int collapse_relief_moves = 0; ///< node moves relieving nearly collapsed elements (max_edge_ratio)
+    int rounds = 1;            ///< rounds run (1 + restarts used, + the linear-programming round)
+    bool lp_round_kept = false; ///< the linear-programming round was run and was better
+    HexOptimizationResult optimization;
+    int untangling_runs = 0;   ///< times global untangling ran (ImproveOptions::global_untangling)
+    UntangleResult untangling; ///< what it did: before as at its first run, after as at its last
+    bool untangling_kept = false; ///< its result was better and was kept
+    /// mm, how far the surface nodes moved from where they were given (along the surface, as a
+    /// straight distance): what improvement did to where mapping put them
+    DistanceStats boundary_slide;
+    int below_goal_count = 0;    ///< elements still below the goal
+    std::vector<int> below_goal; ///< the worst of them (at most 100, worst first)
+};
+
+/// Improves `mesh` in place. `surface_nodes` (one flag per node, may be empty) marks the nodes
+/// that must stay on the surface; empty means the nodes of the mesh's boundary faces.
+/// Never returns a mesh whose minimum scaled Jacobian is below the input's. Deterministic.
+ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
+                           const ImproveOptions& options = {}, const ProgressCallback& progress = {});
+
+} // namespace hexmap

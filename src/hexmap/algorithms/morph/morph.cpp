@@ -1,0 +1,145 @@
+#include "hexmap/algorithms/morph/morph.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/core/errors.h"
+
+namespace hexmap {
+
+namespace {
+
+std::vector<Vec3> strided(const std::vector<Vec3>& p, size_t max_points)
+{
+    if (p.size() <= max_points)
+        return p;
+    std::vector<Vec3> out;
+    out.reserve(max_points);
+    for (size_t i = 0; i < max_points; ++i)
+        out.push_back(p[i * p.size() / max_points]);
+    return out;
+}
+
+/// Two-way RMS distance between point samples (closest points on the target surface one way,
+/// nearest source samples the other).
+double two_way_rms(const std::vector<Vec3>& s, const SurfaceIndex& target, const std::vector<Vec3>& t)
+{
+    const PointIndex si(s);
+    double sum = 0;
+    for (const Vec3& p : s)
+        sum += std::pow(target.closest_point(p).distance, 2);
+    for (const Vec3& q : t) {
+        double d2 = 0;
+        (void)si.nearest(q, &d2);
+        sum += d2;
+    }
+    return std::sqrt(sum / static_cast<double>(s.size() + t.size()));
+}
+
+/// The pull on each sample of `s` (indexed by `si`): half towards its closest target point, half the mean offset of
+/// the target samples that have it as their nearest sample (when there are any).
+std::vector<Vec3> pulls(const std::vector<Vec3>& s, const PointIndex& si, const SurfaceIndex& target,
+                        const std::vector<Vec3>& t)
+{
+    std::vector<Vec3> forward(s.size());
+    tbb::parallel_for(size_t(0), s.size(), [&](size_t j) { forward[j] = target.closest_point(s[j]).point - s[j]; });
+    std::vector<Vec3> back(s.size(), Vec3::Zero());
+    std::vector<int> count(s.size(), 0);
+    for (const Vec3& q : t) {
+        const auto j = static_cast<size_t>(si.nearest(q));
+        back[j] += q - s[j];
+        ++count[j];
+    }
+    for (size_t j = 0; j < s.size(); ++j)
+        if (count[j] > 0)
+            forward[j] = 0.5 * (forward[j] + back[j] / count[j]);
+    return forward;
+}
+
+} // namespace
+
+MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceIndex& target, std::vector<Vec3>& carried,
+                       const std::vector<Hex>* blocks, const MorphOptions& o, const ProgressCallback& progress)
+{
+    if (o.levels < 1 || o.iterations < 1 || !(o.step > 0 && o.step <= 1) || o.max_points < 10 ||
+        !(o.initial_width > 0) || !(o.final_width > 0))
+        throw InvalidInput("morph: levels and iterations must be >= 1, step in (0, 1], widths > 0, max_points >= 10");
+    if (source_points.size() < 4)
+        throw InvalidInput("morph: fewer than 4 source points");
+    MorphResult r;
+    std::vector<Vec3>& source = r.samples;
+    source = strided(source_points, static_cast<size_t>(o.max_points));
+    const double diag = target.diagonal();
+    const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(o.max_points));
+    r.rms_before = two_way_rms(source, target, t_all);
+    double block_min = blocks ? min_scaled_jacobian(carried, *blocks) : 1.0;
+    // Blocks may not get worse than this: the option, or half the start for blocks that start
+    // poorer, or 0.1 below the start for blocks that start inverted.
+    const double floor = block_min > 0 ? std::min(o.min_block_quality, 0.5 * block_min) : block_min - 0.1;
+
+    const size_t ns = source.size();
+    for (int level = 0; level < o.levels; ++level) {
+        const double f = o.levels == 1 ? 1.0 : static_cast<double>(level) / (o.levels - 1);
+        const double sigma = diag * o.initial_width * std::pow(o.final_width / o.initial_width, f);
+        // Fewer samples at the coarse levels: about the same number within one kernel.
+        const double keep = std::pow(o.final_width * diag / sigma, 2.0);
+        const auto m = static_cast<size_t>(std::clamp(keep * o.max_points, 10.0, static_cast<double>(o.max_points)));
+        const std::vector<Vec3> t = strided(target.surface().points, m);
+        report(progress, MessageKind::info, "morph: level " + std::to_string(level + 1) + "/" + std::to_string(o.levels) +
+                                                ", kernel width " + std::to_string(sigma) + " mm");
+        for (int it = 0; it < o.iterations; ++it) {
+            const std::vector<Vec3> s = strided(source, m);
+            const PointIndex si(s);
+            const std::vector<Vec3> pull = pulls(s, si, target, t);
+            const double radius = 3.0 * sigma, inv = 1.0 / (2 * sigma * sigma);
+            auto field = [&](const Vec3& x) {
+                auto near = si.within(x, radius);
+                if (near.empty()) {
+                    double d2 = 0;
+                    near.emplace_back(static_cast<size_t>(si.nearest(x, &d2)), d2);
+                }
+                Vec3 sum = Vec3::Zero();
+                double wsum = 0;
+                for (const auto& [j, d2] : near) {
+                    const double w = std::exp(-(d2 - near.front().second) * inv); // relative to the nearest
+                    sum += w * pull[j];
+                    wsum += w;
+                }
+                return Vec3(sum / wsum);
+            };
+            std::vector<Vec3> ds(ns), dc(carried.size());
+            tbb::parallel_for(size_t(0), ns, [&](size_t i) { ds[i] = field(source[i]); });
+            tbb::parallel_for(size_t(0), carried.size(), [&](size_t i) { dc[i] = field(carried[i]); });
+            double step = o.step;
+            bool moved = false;
+            for (int attempt = 0; attempt < 5; ++attempt, step *= 0.5) {
+                std::vector<Vec3> c2 = carried;
+                for (size_t i = 0; i < c2.size(); ++i)
+                    c2[i] += step * dc[i];
+                if (blocks) {
+                    const double q = min_scaled_jacobian(c2, *blocks);
+                    if (q < floor) {
+                        ++r.steps_halved;
+                        continue;
+                    }
+                    block_min = q;
+                }
+                carried = std::move(c2);
+                for (size_t i = 0; i < ns; ++i)
+                    source[i] += step * ds[i];
+                moved = true;
+                break;
+            }
+            if (moved)
+                ++r.iterations;
+        }
+    }
+    r.rms_after = two_way_rms(source, target, t_all);
+    r.min_block_quality = block_min;
+    return r;
+}
+
+} // namespace hexmap
