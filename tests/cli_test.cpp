@@ -222,11 +222,17 @@ TEST_F(CliTest, BlocksWarnsWhenTheTemplateLeavesPartOfTheBoneOut)
     EXPECT_NE(r.out.find("fit           surface to blocks mean"), std::string::npos) << r.out;
     EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
     HEXMAP_REQUIRE_SHARED(femur, "femur/sofa_femur_m.stl");
-    r = hexmap("blocks " + femur.string() + " --kind voxel -o " + (dir_ / "f.vtk").string());
+    // Cubes of a twentieth of the femur's size (the default's first try) leave the shaft out.
+    r = hexmap("blocks " + femur.string() + " --kind voxel --block-size 22 -o " + (dir_ / "f.vtk").string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.err.find("sofa_femur_m.stl uncovered: the bone is up to"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("a smaller --block-size"), std::string::npos) << r.err;
     EXPECT_TRUE(fs::exists(dir_ / "f.vtk"));
+    // The default size goes down until the bone is covered.
+    r = hexmap("blocks " + femur.string() + " --kind voxel -o " + (dir_ / "fd.vtk").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find("cube sizes tried from the default"), std::string::npos) << r.out;
     r = hexmap("blocks " + femur.string() + " --kind voxel --block-size 8 -o " + (dir_ / "f8.vtk").string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;

@@ -15,6 +15,7 @@
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/algorithms/quality/surface_check.h"
 #include "hexmap/algorithms/templates/voxel_blocks.h"
+#include "hexmap/algorithms/quality/fidelity.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/io.h"
 #include "test_data.h"
@@ -107,6 +108,9 @@ TEST(VoxelBlocksTest, RejectsUnusableOptions)
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     o.block_size = 8;
     o.pillow_thickness = 0.7;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.pillow_thickness = 0.3;
+    o.coverage = 0;
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     EXPECT_THROW(make_voxel_blocks(TriangleSurface{}, VoxelOptions{}), InvalidInput);
 }
@@ -302,8 +306,9 @@ TriangleSurface load_bone(const std::filesystem::path& p)
     return s;
 }
 
-// Which cubes fill a thin process depends on where the grid lies: on this L3 vertebra at 4 mm
-// the first grid's fit leaves blocks inverted, and a grid shifted by half a cube does not.
+// Which cubes fill a thin process depends on where the grid lies: on this L3 vertebra at 4 mm,
+// with per-vertex repair alone, the first grid's fit leaves blocks inverted and a grid shifted
+// by half a cube does not. Global untangling of the blocks makes the first grid valid.
 TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
 {
     HEXMAP_REQUIRE_SHARED(l3, "vertebra/spinetoolkit_verse561_L3.stl");
@@ -311,6 +316,7 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
     VoxelOptions vo;
     vo.block_size = 4;
     vo.try_shifted_grids = false;
+    vo.untangle_blocks = false;
     const VoxelBlocksResult first = make_voxel_blocks(s, vo);
     ASSERT_GT(first.inverted_blocks, 0) << "the first grid fits without inverted blocks: this test needs another case";
     EXPECT_EQ(first.attempts, 1);
@@ -320,30 +326,43 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
     EXPECT_GT(r.attempts, 1);
     EXPECT_NE(r.grid_shift, Vec3::Zero());
     EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), 0);
-    std::printf("L3 at 4 mm: %d inverted blocks on the first grid; %d grid(s) tried, shift (%.1f, %.1f, %.1f), %zu blocks, min SJ %.3f\n",
+    vo.try_shifted_grids = false;
+    vo.untangle_blocks = true;
+    const VoxelBlocksResult u = make_voxel_blocks(s, vo);
+    EXPECT_EQ(u.inverted_blocks, 0);
+    EXPECT_EQ(u.attempts, 1);
+    EXPECT_EQ(static_cast<int>(blocks_below(u.blocks.points, u.blocks.blocks, 0.0).size()), 0);
+    EXPECT_EQ(u.blocks.blocks.size(), first.blocks.blocks.size());
+    std::printf("L3 at 4 mm: %d inverted blocks on the first grid; %d grid(s) tried, shift (%.1f, %.1f, %.1f), %zu blocks, "
+                "min SJ %.3f; first grid untangled: min SJ %.3f\n",
                 first.inverted_blocks, r.attempts, r.grid_shift.x(), r.grid_shift.y(), r.grid_shift.z(),
-                r.blocks.blocks.size(), r.min_scaled_jacobian);
+                r.blocks.blocks.size(), r.min_scaled_jacobian, u.min_scaled_jacobian);
 }
 
-// With the default size (the diagonal / 20, 3.9 mm on verse581 C5) every grid leaves blocks
-// inverted (2 at best); the default options try smaller cubes and give a valid template.
-TEST(TemplatesSlow, DefaultVoxelTemplateTriesSmallerCubesWhenBlocksStayInverted)
+// With the default size (the diagonal / 20, 23 mm on this femur) the blocks leave most of the
+// bone out (the shaft is thinner than two cubes, and the head is cut off with it); the default
+// options try smaller cubes until every vertex of the surface lies within one cube of the blocks.
+TEST(TemplatesSlow, DefaultVoxelTemplateTriesSmallerCubesUntilTheBoneIsCovered)
 {
-    HEXMAP_REQUIRE_SHARED(c5, "vertebra/spinetoolkit_verse581_C5.stl");
-    const TriangleSurface s = load_bone(c5);
+    HEXMAP_REQUIRE_SHARED(femur, "femur/staple_JIA_MRI_femur_l.stl");
+    const TriangleSurface s = load_bone(femur);
     VoxelOptions vo;
     vo.size_attempts = 1;
     const VoxelBlocksResult one = make_voxel_blocks(s, vo);
-    ASSERT_GT(one.inverted_blocks, 0) << "the default size fits without inverted blocks: this test needs another case";
+    ASSERT_GT(one.uncovered, one.block_size) << "the default size covers this bone: this test needs another case";
     EXPECT_EQ(one.sizes_tried, 1);
     const VoxelBlocksResult r = make_voxel_blocks(s, VoxelOptions{});
     EXPECT_EQ(r.inverted_blocks, 0);
     EXPECT_GT(r.sizes_tried, 1);
     EXPECT_LT(r.block_size, one.block_size);
+    EXPECT_LE(r.uncovered, r.block_size);
+    EXPECT_NEAR(r.element_size, 0.5 * r.block_size, 1e-12);
+    const SurfaceFidelity f = surface_fidelity(HexMesh{r.blocks.points, r.blocks.blocks, {}}, SurfaceIndex(s));
+    EXPECT_NEAR(f.surface_to_mesh.max, r.uncovered, 1e-9);
+    EXPECT_LT(f.surface_to_mesh.max, 0.2 * one.uncovered);
     EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), 0);
-    std::printf("verse581 C5: %d inverted at %.2f mm; valid at %.2f mm after %d sizes, %zu blocks, min SJ %.3f\n",
-                one.inverted_blocks, one.block_size, r.block_size, r.sizes_tried, r.blocks.blocks.size(),
-                r.min_scaled_jacobian);
+    std::printf("JIA femur l: bone up to %.1f mm from %.1f mm cubes; %.1f mm from %.1f mm cubes after %d sizes, %zu blocks\n",
+                one.uncovered, one.block_size, r.uncovered, r.block_size, r.sizes_tried, r.blocks.blocks.size());
 }
 
 /// The femur template of the tests below: the TLEM2 MRI right femur in 8 mm cubes.

@@ -45,7 +45,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         inverted = static_cast<size_t>(v.inverted_blocks);
         detail = format_mm(v.block_size) + " cubes, " + std::to_string(v.core_blocks) + " of them (" + std::to_string(v.cells_inside) + " inside, " +
                  std::to_string(v.cells_added) + " added for a manifold boundary, " + std::to_string(v.cells_dropped) +
-                 " in separate pieces left out) + " + std::to_string(v.pillow_blocks) + " pillow blocks";
+                 " in separate pieces left out) + " + std::to_string(v.pillow_blocks) + " pillow blocks; elements of " + format_mm(v.element_size);
         if (v.attempts > 1) {
             char shift[96];
             std::snprintf(shift, sizeof shift, "; grid shifted by (%.1f, %.1f, %.1f) cube, %d grid(s) tried",
@@ -54,7 +54,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         }
         if (v.sizes_tried > 1)
             detail += "; " + std::to_string(v.sizes_tried) + " cube sizes tried from the default (diagonal / 20) down, "
-                      "as blocks stayed inverted";
+                      "as blocks stayed inverted or left part of the bone out";
         blocks = std::move(v.blocks);
     } else {
         BlockStructure raw;
@@ -127,7 +127,7 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
         ->capture_default_str();
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
     c->add_option("--block-size", a->block_size,
-                  "voxel: cube edge in mm (default: diagonal/20, or 0.8 and 0.64 times that when blocks stay inverted)")
+                  "voxel: cube edge in mm (default: diagonal/20, or down to 0.33 times that in steps of 0.8 while blocks stay inverted or the bone's surface lies farther than one cube from the blocks)")
         ->check(positive());
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
     c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid about 16000 elements, box diagonal/30, voxel block size/2)")

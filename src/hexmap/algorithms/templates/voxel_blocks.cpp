@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "hexmap/algorithms/templates/block_templates.h"
+#include "hexmap/algorithms/quality/fidelity.h"
 #include "hexmap/algorithms/meshing/block_topology.h"
 #include "hexmap/algorithms/morph/mapping.h"
 #include "hexmap/algorithms/morph/morph.h"
@@ -346,6 +347,7 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
     }
     FitOptions fo;
     fo.harmonic_interior = true;
+    fo.global_untangling = options.untangle_blocks;
     fit_blocks(b, index, fo, progress);
     b.seeds = seeds_from_element_size(b, element_size);
     r.min_scaled_jacobian = min_scaled_jacobian(b.points, b.blocks);
@@ -412,23 +414,48 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     if (surface.points.size() < 4 || surface.triangles.empty())
         throw InvalidInput("a voxel template needs a surface");
     if (options.block_size < 0 || options.element_size < 0 ||
-        !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1)
-        throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5) "
-                           "and size_attempts >= 1");
+        !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1 ||
+        !(options.coverage > 0))
+        throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5), "
+                           "size_attempts >= 1 and coverage > 0");
     const SurfaceIndex index(surface);
+    // What the blocks leave out, and the element size their seeds were made with.
+    const auto measure = [&](VoxelBlocksResult& r) {
+        r.uncovered = surface_fidelity(HexMesh{r.blocks.points, r.blocks.blocks, {}}, index).surface_to_mesh.max;
+        r.element_size = options.element_size > 0 ? options.element_size : 0.5 * r.block_size;
+    };
     if (options.block_size > 0) {
-        return voxel_blocks_at_size(surface, index, options, progress);
+        VoxelBlocksResult r = voxel_blocks_at_size(surface, index, options, progress);
+        measure(r);
+        return r;
     }
-    // The default size, and smaller ones while blocks stay inverted: a part thinner than the
-    // cubes (a lamina, a process) is what leaves them so, and smaller cubes follow it.
+    // The default size, and smaller ones while blocks stay inverted or leave part of the bone
+    // out: a part thinner than the cubes (a lamina, a process, a shaft) is what does both, and
+    // smaller cubes follow it.
+    const auto covers = [&](const VoxelBlocksResult& r) {
+        return r.inverted_blocks == 0 && r.uncovered <= options.coverage * r.block_size;
+    };
+    const auto better = [&](const VoxelBlocksResult& a, const VoxelBlocksResult& b) {
+        if (a.inverted_blocks != b.inverted_blocks)
+            return a.inverted_blocks < b.inverted_blocks;
+        if (a.uncovered < b.uncovered - 1e-9 || a.uncovered > b.uncovered + 1e-9)
+            return a.uncovered < b.uncovered;
+        return a.min_scaled_jacobian > b.min_scaled_jacobian;
+    };
     VoxelBlocksResult best;
     VoxelOptions o = options;
     o.block_size = index.diagonal() / 20.0;
+    int attempts = 0;
     for (int k = 0; k < options.size_attempts; ++k, o.block_size *= 0.8) {
         if (k > 0) {
-            char text[120];
-            std::snprintf(text, sizeof text, "%d block(s) still inverted: trying %.2f mm cubes", best.inverted_blocks,
-                          o.block_size);
+            char text[200];
+            if (best.inverted_blocks > 0)
+                std::snprintf(text, sizeof text, "%d block(s) still inverted: trying %.2f mm cubes", best.inverted_blocks,
+                              o.block_size);
+            else
+                std::snprintf(text, sizeof text,
+                              "the blocks leave part of the bone out (up to %.2f mm from them): trying %.2f mm cubes",
+                              best.uncovered, o.block_size);
             report(progress, MessageKind::info, text);
         }
         VoxelBlocksResult r;
@@ -439,14 +466,13 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
                 throw;
             break; // no grid at this size: keep the best so far
         }
-        r.attempts += k == 0 ? 0 : best.attempts;
-        if (k == 0 || r.inverted_blocks < best.inverted_blocks ||
-            (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
+        measure(r);
+        attempts += r.attempts;
+        if (k == 0 || better(r, best))
             best = std::move(r);
-        else
-            best.attempts = r.attempts;
+        best.attempts = attempts;
         best.sizes_tried = k + 1;
-        if (best.inverted_blocks == 0)
+        if (covers(best))
             break;
     }
     return best;

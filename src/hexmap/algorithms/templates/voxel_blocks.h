@@ -22,10 +22,20 @@ struct VoxelOptions {
     /// When the fit leaves blocks inverted, try again on the grid shifted by half a cube (along
     /// each principal axis, then all three) and keep the best attempt.
     bool try_shifted_grids = true;
-    /// With the default block size (block_size 0): when blocks stay inverted on every grid, try
-    /// again with cubes 0.8 times as large, up to this many sizes in all, and keep the best
-    /// (fewest inverted, then the highest minimum). >= 1.
-    int size_attempts = 3;
+    /// When the per-vertex repair of the fit leaves blocks inverted, move the vertices around
+    /// them together (FitOptions::global_untangling) before another grid or size is tried.
+    bool untangle_blocks = true;
+    /// With the default block size (block_size 0): when blocks stay inverted on every grid, or
+    /// the blocks leave part of the bone out (see `coverage`), try again with cubes 0.8 times as
+    /// large, up to this many sizes in all. The first size that is valid and covers the bone is
+    /// kept; if none is, the best (fewest inverted blocks, then the closest cover, then the
+    /// highest minimum). >= 1.
+    int size_attempts = 6;
+    /// With the default block size: every vertex of the bone's surface must lie within this
+    /// many cube edges of the blocks. A part thinner than the cubes (a femoral shaft in cubes of
+    /// a twentieth of the femur's length, a process of a vertebra) is left out, and its surface
+    /// lies farther. > 0.
+    double coverage = 1.0;
 };
 
 /// Outcome of make_voxel_blocks.
@@ -42,6 +52,9 @@ struct VoxelBlocksResult {
     Vec3 grid_shift = Vec3::Zero(); ///< of the grid kept, in cubes along the principal axes
     int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids), over all sizes
     int sizes_tried = 1;        ///< block sizes tried (see VoxelOptions::size_attempts)
+    /// mm, the largest distance from a vertex of the surface to the fitted blocks (parts left out).
+    double uncovered = 0;
+    double element_size = 0;    ///< mm, of the seeds (VoxelOptions::element_size or its default)
 };
 
 /// Makes a template for `surface` (closed, outward, mm): the cubes of a grid in the surface's
