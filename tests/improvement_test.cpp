@@ -168,6 +168,40 @@ TEST(ImprovementTest, GlobalUntanglingFinishesWhatTheRoundsLeave)
     EXPECT_EQ(g.untangling_runs, 0);
 }
 
+// A first round that leaves many elements inverted (here: at least 1, and 0.1% of them) ends the
+// improvement: no further rounds, no untangling, no linear-programming round; without the
+// limit they run.
+TEST(ImprovementTest, GivesUpWhenTheFirstRoundLeavesTooManyInverted)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    const HexMesh tangled = tangled_box(777, 1.8);
+    ImproveOptions o = one_sweep_options();
+    o.restarts = 3;
+    o.lp_round = true;
+    o.global_untangling = true;
+    o.give_up_count = 1;
+    o.give_up_fraction = 0.001;
+    HexMesh given_up = tangled;
+    const ImproveResult g = improve_mesh(given_up, idx, {}, o);
+    ASSERT_GT(g.inverted_after, 0);
+    EXPECT_TRUE(g.gave_up);
+    EXPECT_EQ(g.rounds, 1);
+    EXPECT_EQ(g.untangling_runs, 0);
+    EXPECT_FALSE(g.lp_round_kept);
+    o.give_up_fraction = 0;
+    HexMesh full = tangled;
+    const ImproveResult f = improve_mesh(full, idx, {}, o);
+    EXPECT_FALSE(f.gave_up);
+    EXPECT_GT(f.rounds + f.untangling_runs, 1);
+    EXPECT_LT(f.inverted_after, g.inverted_after);
+    o.give_up_fraction = 1.0;
+    EXPECT_THROW(improve_mesh(full, idx, {}, o), InvalidInput);
+    o.give_up_fraction = 0.5;
+    o.give_up_count = 0;
+    EXPECT_THROW(improve_mesh(full, idx, {}, o), InvalidInput);
+}
+
 // When the rounds leave elements inverted, a last round with the optimiser's linear-programming
 // moves runs from the best mesh and is kept only if it is better; a valid mesh does not get it.
 TEST(ImprovementTest, LastRoundWithLinearProgrammingIsKeptOnlyWhenBetter)

@@ -341,7 +341,7 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
 
 // With the default size (the diagonal / 20, 23 mm on this femur) the blocks leave most of the
 // bone out (the shaft is thinner than two cubes, and the head is cut off with it); the default
-// options try smaller cubes until every vertex of the surface lies within one cube of the blocks.
+// options try smaller cubes until every vertex of the surface lies within 0.4 cube edges of the blocks.
 TEST(TemplatesSlow, DefaultVoxelTemplateTriesSmallerCubesUntilTheBoneIsCovered)
 {
     HEXMAP_REQUIRE_SHARED(femur, "femur/staple_JIA_MRI_femur_l.stl");
@@ -355,8 +355,9 @@ TEST(TemplatesSlow, DefaultVoxelTemplateTriesSmallerCubesUntilTheBoneIsCovered)
     EXPECT_EQ(r.inverted_blocks, 0);
     EXPECT_GT(r.sizes_tried, 1);
     EXPECT_LT(r.block_size, one.block_size);
-    EXPECT_LE(r.uncovered, r.block_size);
-    EXPECT_NEAR(r.element_size, 0.5 * r.block_size, 1e-12);
+    EXPECT_LE(r.uncovered, 0.4 * r.block_size);
+    EXPECT_LE(r.element_size, 0.5 * r.block_size + 1e-12);
+    EXPECT_GE(r.element_size, r.block_size / 6 - 1e-12);
     const SurfaceFidelity f = surface_fidelity(HexMesh{r.blocks.points, r.blocks.blocks, {}}, SurfaceIndex(s));
     EXPECT_NEAR(f.surface_to_mesh.max, r.uncovered, 1e-9);
     EXPECT_LT(f.surface_to_mesh.max, 0.2 * one.uncovered);

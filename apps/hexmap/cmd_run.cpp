@@ -107,6 +107,7 @@ struct RunArgs {
     bool no_figures = false, force = false, reduced = false, no_morph = false;
     std::string placement = "blocks"; ///< "blocks" or "carried" (NodePlacement)
     bool keep_failed = false; ///< a failed run writes failed-mesh.vtu and failed-blocks.vtk (or the inverted blocks)
+    bool no_give_up = false;  ///< improvement runs every round even when the first leaves many elements inverted
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
 
@@ -255,6 +256,8 @@ int run_run(const RunArgs& a, const Console& con)
     po.improve.target_min_sj = a.target_min_sj;
     po.improve.restarts = a.improve_rounds - 1;
     po.improve.restart_below_sj = std::min(a.goal_min_sj, a.target_min_sj); // rounds also go on below the goal
+    if (a.no_give_up)
+        po.improve.give_up_fraction = 0;
     po.placement = a.placement == "carried" ? NodePlacement::carried : NodePlacement::blocks;
     po.max_morph_residual_fraction = a.max_misfit / 100.0;
     PipelineResult r;
@@ -311,6 +314,7 @@ int run_run(const RunArgs& a, const Console& con)
         // Where the elements are that could not be made valid, and on request the mesh itself,
         // under names that do not look like a result.
         const json details = {{"quality_improved", quality_json(r.quality_improved)},
+                              {"gave_up_after_first_round", r.improvement.gave_up},
                               {"global_untangling",
                                {{"runs", r.improvement.untangling_runs},
                                 {"inverted_before", r.improvement.untangling.inverted_before},
@@ -376,6 +380,7 @@ int run_run(const RunArgs& a, const Console& con)
                          {"goal_max_edge_ratio", a.goal_max_edge_ratio},
                          {"max_misfit_percent", a.max_misfit},
                          {"improve_rounds", a.improve_rounds},
+                         {"no_give_up", a.no_give_up},
                          {"c3d8r", a.reduced}};
     report["registration"] = {{"mode", a.mode},
                               {"rms_forward_mm", reg.rms_forward},
@@ -410,6 +415,7 @@ int run_run(const RunArgs& a, const Console& con)
                              {"lp_round_kept", r.improvement.lp_round_kept},
                              {"gap_moves", r.improvement.gap_moves},
                              {"collapse_relief_moves", r.improvement.collapse_relief_moves},
+                             {"gave_up_after_first_round", r.improvement.gave_up},
                              {"global_untangling",
                               {{"runs", r.improvement.untangling_runs},
                                {"kept", r.improvement.untangling_kept},
@@ -524,6 +530,9 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
         ->check(CLI::Range(0.0, 0.99))
         ->capture_default_str();
     add_improve_rounds(c, a->improve_rounds);
+    c->add_flag("--no-give-up", a->no_give_up,
+                "run every round of improvement even when the first leaves at least 100 elements and 0.5% of them "
+                "inverted (by default the run then stops: the template does not fit this bone well enough)");
     c->add_option("--goal-min-sj", a->goal_min_sj,
                   "minimum scaled Jacobian the verdict asks for (below it: goal missed; rounds of improvement go on)")
         ->check(CLI::Range(0.0, 0.99))

@@ -165,6 +165,9 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
                     std::to_string(r.quality_improved.worst.empty() ? -1 : r.quality_improved.worst[0].element) +
                     ", block " + std::to_string(r.quality_improved.worst.empty() ? -1 : r.quality_improved.worst[0].block) +
                     ")";
+        if (r.improvement.gave_up)
+            r.failure += "; the first round left so many that the others were skipped: the template does not fit this "
+                         "bone well enough (a template made on a bone more like it, or with smaller blocks, may)";
     }
     return r;
 }

@@ -326,8 +326,16 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                            std::to_string(options.gap_max_edge_ratio));
     if (!(options.gap_min_sj > 0 && options.gap_min_sj < 1))
         throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " + std::to_string(options.gap_min_sj));
+    if (!(options.give_up_fraction >= 0 && options.give_up_fraction < 1) || options.give_up_count < 1)
+        throw InvalidInput("improvement: give_up_fraction must be in [0, 1) and give_up_count >= 1");
     const std::vector<Vec3> given = mesh.points;
     ImproveResult r = improve_round(mesh, surface, surface_nodes, false, options, progress);
+    r.gave_up = options.give_up_fraction > 0 && r.inverted_after >= options.give_up_count &&
+                r.inverted_after >= options.give_up_fraction * static_cast<double>(mesh.elements.size());
+    if (r.gave_up)
+        report(progress, MessageKind::warning,
+               "improvement: " + std::to_string(r.inverted_after) + " of " + std::to_string(mesh.elements.size()) +
+                   " elements still inverted after the first round; further rounds would not make the mesh valid");
     // Each round starts by putting the boundary back on the surface and spreading it, which
     // can undo some of what the round before reached: the best round is kept (fewest inverted
     // elements, then the highest minimum).
@@ -346,7 +354,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         r.optimization.moves += x.optimization.moves;
         ++r.rounds;
     };
-    for (int k = 0; k < options.restarts && short_of_goal(best_r); ++k) {
+    for (int k = 0; !r.gave_up && k < options.restarts && short_of_goal(best_r); ++k) {
         report(progress, MessageKind::info,
                "improvement: " +
                    (best_r.inverted_after > 0
@@ -371,7 +379,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     // Per-vertex moves lock where every move of a vertex would invert a neighbour: then the
     // vertices around the inverted elements move together (untangle.h), and the optimiser
     // raises the minimum from there; kept only if better.
-    if (options.global_untangling && best_r.inverted_after > 0) {
+    if (!r.gave_up && options.global_untangling && best_r.inverted_after > 0) {
         mesh.points = best;
         const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
         const std::vector<char>& on = surface_nodes.empty() ? topo.is_exterior : surface_nodes;
@@ -410,7 +418,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             r.untangling_kept = true;
         }
     }
-    if (options.lp_round && best_r.inverted_after > 0) {
+    if (!r.gave_up && options.lp_round && best_r.inverted_after > 0) {
         report(progress, MessageKind::info,
                "improvement: " + std::to_string(best_r.inverted_after) +
                    " element(s) still inverted; a last round with linear-programming moves");

@@ -66,6 +66,15 @@ struct ImproveOptions {
     /// nodes sliding on the surface), then the optimiser runs again; kept only if better (fewer
     /// inverted, then a higher minimum). Before the linear-programming round.
     bool global_untangling = true;
+    /// Give up after the first round when it leaves at least `give_up_count` elements inverted
+    /// and at least this fraction of all of them: the later rounds, the untangling and the
+    /// linear-programming round are skipped (ImproveResult::gave_up). The mesh then starts too
+    /// far from a valid one; what is wrong is the fit of the template to this bone. Measured: on
+    /// 17 cervical vertebrae with a template of another one, every first round left 320-410 of
+    /// 32069 elements (1.0-1.3%) inverted and no run became valid in 300 s; on femurs and
+    /// phalanges, first rounds left at most 10 inverted. [0, 1); 0: never give up.
+    double give_up_fraction = 0.005;
+    int give_up_count = 100; ///< see give_up_fraction, >= 1
 };
 
 /// Outcome of improve_mesh.
@@ -85,6 +94,9 @@ struct ImproveResult {
     int untangling_runs = 0;   ///< times global untangling ran (ImproveOptions::global_untangling)
     UntangleResult untangling; ///< what it did: before as at its first run, after as at its last
     bool untangling_kept = false; ///< its result was better and was kept
+    /// The first round left so many elements inverted that the rest was skipped
+    /// (ImproveOptions::give_up_fraction).
+    bool gave_up = false;
     /// mm, how far the surface nodes moved from where they were given (along the surface, as a
     /// straight distance): what improvement did to where mapping put them
     DistanceStats boundary_slide;

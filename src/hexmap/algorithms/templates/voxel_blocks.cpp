@@ -415,23 +415,33 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         throw InvalidInput("a voxel template needs a surface");
     if (options.block_size < 0 || options.element_size < 0 ||
         !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1 ||
-        !(options.coverage > 0))
+        !(options.coverage > 0) || !(options.sag > 0) || options.max_blocks < 1)
         throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5), "
-                           "size_attempts >= 1 and coverage > 0");
+                           "size_attempts and max_blocks >= 1, coverage > 0 and sag > 0");
     const SurfaceIndex index(surface);
-    // What the blocks leave out, and the element size their seeds were made with.
+    // What the blocks leave out, and the seeds: the element size asked for or the default
+    // (see VoxelOptions::element_size).
     const auto measure = [&](VoxelBlocksResult& r) {
-        r.uncovered = surface_fidelity(HexMesh{r.blocks.points, r.blocks.blocks, {}}, index).surface_to_mesh.max;
-        r.element_size = options.element_size > 0 ? options.element_size : 0.5 * r.block_size;
+        const SurfaceFidelity f = surface_fidelity(HexMesh{r.blocks.points, r.blocks.blocks, {}}, index);
+        r.uncovered = f.surface_to_mesh.max;
+        const double h = r.block_size;
+        r.element_size = options.element_size;
+        if (r.element_size <= 0) {
+            const double m = f.surface_to_mesh_by_area.mean;
+            r.element_size = 0.5 * h;
+            if (m > 0)
+                r.element_size = std::min(r.element_size, std::max(h / 6.0, h * std::sqrt(options.sag / m)));
+        }
+        r.blocks.seeds = seeds_from_element_size(r.blocks, r.element_size);
     };
     if (options.block_size > 0) {
         VoxelBlocksResult r = voxel_blocks_at_size(surface, index, options, progress);
         measure(r);
         return r;
     }
-    // The default size, and smaller ones while blocks stay inverted or leave part of the bone
-    // out: a part thinner than the cubes (a lamina, a process, a shaft) is what does both, and
-    // smaller cubes follow it.
+    // The default size, and smaller ones while blocks stay inverted or the surface lies far
+    // from them: a part thinner than the cubes (a lamina, a process, a shaft) or more curved
+    // than they follow is what does both, and smaller cubes follow it.
     const auto covers = [&](const VoxelBlocksResult& r) {
         return r.inverted_blocks == 0 && r.uncovered <= options.coverage * r.block_size;
     };
@@ -454,7 +464,7 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
                               o.block_size);
             else
                 std::snprintf(text, sizeof text,
-                              "the blocks leave part of the bone out (up to %.2f mm from them): trying %.2f mm cubes",
+                              "the bone's surface lies up to %.2f mm from the blocks: trying %.2f mm cubes",
                               best.uncovered, o.block_size);
             report(progress, MessageKind::info, text);
         }
@@ -468,11 +478,23 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         }
         measure(r);
         attempts += r.attempts;
+        const bool too_many = k > 0 && static_cast<int>(r.blocks.blocks.size()) > options.max_blocks;
+        if (too_many && best.inverted_blocks == 0) {
+            char text[200];
+            std::snprintf(text, sizeof text,
+                          "%.2f mm cubes give %zu blocks (more than %d): keeping %.2f mm, the surface up to %.2f mm "
+                          "from the blocks",
+                          o.block_size, r.blocks.blocks.size(), options.max_blocks, best.block_size, best.uncovered);
+            report(progress, MessageKind::info, text);
+            best.attempts = attempts;
+            best.sizes_tried = k + 1;
+            break;
+        }
         if (k == 0 || better(r, best))
             best = std::move(r);
         best.attempts = attempts;
         best.sizes_tried = k + 1;
-        if (covers(best))
+        if (covers(best) || too_many)
             break;
     }
     return best;

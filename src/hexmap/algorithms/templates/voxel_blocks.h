@@ -15,7 +15,14 @@ struct VoxelOptions {
     /// stay inverted (size_attempts). Holes narrower than about one block (a foramen) close;
     /// wider ones stay open.
     double block_size = 0;
-    double element_size = 0; ///< mm, for the seeds; 0: block_size / 2
+    /// mm, for the seeds; 0: block_size / 2, or less where the bone is more curved than that
+    /// follows: the fitted blocks' faces lie a mean distance m (by area) from the surface, which
+    /// falls with the square of the face size, so elements of block_size * sqrt(sag / m) (at
+    /// least block_size / 6) lie about `sag` from it.
+    double element_size = 0;
+    /// mm, the mean distance (by area) of the surface from the faces of elements of the default
+    /// size, > 0. Below `run`'s fit goal (0.1 mm): projection onto the bone takes the rest.
+    double sag = 0.08;
     bool pillow = true;      ///< add the layer of blocks under the surface (pillow_blocks)
     /// Pillow thickness as a fraction of the block size, (0, 0.5).
     double pillow_thickness = 0.3;
@@ -34,8 +41,14 @@ struct VoxelOptions {
     /// With the default block size: every vertex of the bone's surface must lie within this
     /// many cube edges of the blocks. A part thinner than the cubes (a femoral shaft in cubes of
     /// a twentieth of the femur's length, a process of a vertebra) is left out, and its surface
-    /// lies farther. > 0.
-    double coverage = 1.0;
+    /// lies farther; a surface more curved than the cubes follow lies farther too (on femurs,
+    /// the maximum was 0.37 cube edges at 8 mm, 0.46 at 11 mm and 0.86 at 14 mm; meshes from 8 mm cubes were valid on 14 of 14 femurs). > 0.
+    double coverage = 0.4;
+    /// With the default block size: a smaller size that gives more blocks than this (pillow
+    /// blocks included) is kept only if no larger one was valid, and no smaller size is tried
+    /// after it: the coverage is then the closest that this many blocks reach. (Phalanges take
+    /// 450-850 blocks, femurs 550-2900.) >= 1.
+    int max_blocks = 3000;
 };
 
 /// Outcome of make_voxel_blocks.
