@@ -28,11 +28,11 @@ HexMesh box_mesh(int n, const Vec3& lo, const Vec3& hi)
     return mesh_blocks(b, nullptr, {Projection::none}).mesh;
 }
 
-/// The surface of the cube [0, 4]^3, two triangles per side.
-TriangleSurface cube_surface()
+/// The surface of the box [lo, hi], two triangles per side.
+TriangleSurface box_surface(const Vec3& lo, const Vec3& hi)
 {
     TriangleSurface cube;
-    const BlockStructure cb = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4));
+    const BlockStructure cb = test::make_box_blocks(1, 1, 1, lo, hi);
     const HexTopology ct = hex_topology(cb.blocks, 8);
     for (const Vec3& p : cb.points)
         cube.points.push_back(p);
@@ -42,6 +42,9 @@ TriangleSurface cube_surface()
     }
     return cube;
 }
+
+/// The surface of the cube [0, 4]^3, two triangles per side.
+TriangleSurface cube_surface() { return box_surface(Vec3(0, 0, 0), Vec3(4, 4, 4)); }
 
 /// The 4x4x4 mesh of the cube [0, 4]^3 with its interior nodes scrambled by up to
 /// `amplitude` / 2 mm per axis (a fixed pseudo-random sequence from `seed`): many elements
@@ -78,6 +81,7 @@ ImproveOptions one_sweep_options()
     o.restarts = 0;
     o.lp_round = false;
     o.global_untangling = false;
+    o.release_at_most = 0;
     return o;
 }
 
@@ -200,6 +204,44 @@ TEST(ImprovementTest, GivesUpWhenTheFirstRoundLeavesTooManyInverted)
     o.give_up_fraction = 0.5;
     o.give_up_count = 0;
     EXPECT_THROW(improve_mesh(full, idx, {}, o), InvalidInput);
+}
+
+// A plate 1 mm thick meshed two elements through; one node of the top face put on the bottom
+// face (as closest-point projection does across a part thinner than the elements). Sliding on
+// the surface cannot take it back over the rim, so elements stay inverted; released from the
+// surface, the node goes back up and the mesh is valid, with that node reported.
+TEST(ImprovementTest, SurfaceNodesOfStuckElementsAreReleased)
+{
+    const Vec3 lo(0, 0, 0), hi(8, 8, 1);
+    const SurfaceIndex idx(box_surface(lo, hi));
+    HexMesh plate = mesh_blocks(test::make_box_blocks(1, 1, 1, lo, hi, {9, 9, 3}), nullptr, {Projection::none}).mesh;
+    int top = -1;
+    for (int i = 0; i < static_cast<int>(plate.points.size()); ++i)
+        if ((plate.points[i] - Vec3(4, 4, 1)).norm() < 1e-9)
+            top = i;
+    ASSERT_GE(top, 0);
+    plate.points[top] = Vec3(4.3, 4.3, 0);
+    ASSERT_GT(inverted_count(plate), 0);
+    ImproveOptions o;
+    o.release_at_most = 0;
+    HexMesh held = plate;
+    const ImproveResult r0 = improve_mesh(held, idx, {}, o);
+    ASSERT_GT(r0.inverted_after, 0) << "sliding freed the node: this test needs another case";
+    EXPECT_EQ(r0.released_nodes, 0);
+    o.release_at_most = 20;
+    HexMesh freed = plate;
+    const ImproveResult r1 = improve_mesh(freed, idx, {}, o);
+    EXPECT_EQ(r1.inverted_after, 0);
+    EXPECT_EQ(inverted_count(freed), 0);
+    EXPECT_GE(r1.released_nodes, 1);
+    const HexTopology t = hex_topology(freed.elements, static_cast<int>(freed.points.size()));
+    double off = 0;
+    for (int v : t.exterior_vertices)
+        off = std::max(off, idx.closest_point(freed.points[v]).distance);
+    EXPECT_NEAR(r1.released_off_surface, off, 1e-9); // only released nodes may be off the surface
+    EXPECT_LT(off, 0.5);
+    std::printf("plate: %d inverted held on the surface; released %d node(s): %d inverted, %.3f mm off, min SJ %.3f\n",
+                r0.inverted_after, r1.released_nodes, r1.inverted_after, off, r1.min_sj_after);
 }
 
 // When the rounds leave elements inverted, a last round with the optimiser's linear-programming

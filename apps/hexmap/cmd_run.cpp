@@ -422,7 +422,9 @@ int run_run(const RunArgs& a, const Console& con)
                                {"region_elements", r.improvement.untangling.region_elements},
                                {"moving_vertices", r.improvement.untangling.moving_vertices},
                                {"inverted_before", r.improvement.untangling.inverted_before},
-                               {"inverted_after", r.improvement.untangling.inverted_after}}},
+                               {"inverted_after", r.improvement.untangling.inverted_after},
+                               {"released_surface_nodes", r.improvement.released_nodes},
+                               {"released_off_surface_mm", r.improvement.released_off_surface}}},
                              {"boundary_slide", distance_json(r.improvement.boundary_slide)}};
     report["quality_meshed"] = quality_json(r.quality_meshed);
     report["quality_improved"] = quality_json(r.quality_improved);

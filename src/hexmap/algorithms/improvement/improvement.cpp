@@ -326,8 +326,10 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                            std::to_string(options.gap_max_edge_ratio));
     if (!(options.gap_min_sj > 0 && options.gap_min_sj < 1))
         throw InvalidInput("improvement: gap_min_sj must be in (0, 1), got " + std::to_string(options.gap_min_sj));
-    if (!(options.give_up_fraction >= 0 && options.give_up_fraction < 1) || options.give_up_count < 1)
-        throw InvalidInput("improvement: give_up_fraction must be in [0, 1) and give_up_count >= 1");
+    if (!(options.give_up_fraction >= 0 && options.give_up_fraction < 1) || options.give_up_count < 1 ||
+        options.release_at_most < 0)
+        throw InvalidInput("improvement: give_up_fraction must be in [0, 1), give_up_count >= 1 and "
+                           "release_at_most >= 0");
     const std::vector<Vec3> given = mesh.points;
     ImproveResult r = improve_round(mesh, surface, surface_nodes, false, options, progress);
     r.gave_up = options.give_up_fraction > 0 && r.inverted_after >= options.give_up_count &&
@@ -416,6 +418,86 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             best = mesh.points;
             best_r = x;
             r.untangling_kept = true;
+        }
+    }
+    // Corners whose four nodes lie on the surface, folded over a rim or a thin part, do not
+    // open by sliding on the surface: the surface nodes of the elements still inverted may
+    // leave it; kept only if better.
+    if (!r.gave_up && options.release_at_most > 0 && best_r.inverted_after > 0 &&
+        best_r.inverted_after <= options.release_at_most) {
+        mesh.points = best;
+        const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
+        const std::vector<char>& on = surface_nodes.empty() ? topo.is_exterior : surface_nodes;
+        std::vector<VertexRole> roles(mesh.points.size(), VertexRole::free);
+        for (size_t i = 0; i < on.size(); ++i)
+            if (on[i])
+                roles[i] = VertexRole::on_surface;
+        std::vector<int> released;
+        for (const Hex& h : mesh.elements)
+            if (hex_scaled_jacobian(hex::corners_of(mesh.points, h)) <= 0)
+                for (int v : h)
+                    if (roles[v] == VertexRole::on_surface) {
+                        roles[v] = VertexRole::free;
+                        released.push_back(v);
+                    }
+        HexOptimizationOptions o;
+        o.target_quality = options.target_min_sj;
+        o.max_sweeps = options.max_sweeps;
+        UntangleOptions uo;
+        uo.max_outer = 40;
+        untangle_hexes(mesh.points, mesh.elements, roles, &surface, uo, progress);
+        const HexOptimizationResult polished = optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
+        // Back onto the surface, or as far towards it as keeps the elements around at a scaled
+        // Jacobian of 0.4 times the goal (or where they are, if below it): most released nodes
+        // were not stuck, and a node on the surface is worth some quality.
+        {
+            std::vector<std::vector<int>> incident(mesh.points.size());
+            for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
+                for (int v : mesh.elements[e])
+                    incident[v].push_back(e);
+            const auto worst_around = [&](int v) {
+                double w = std::numeric_limits<double>::infinity();
+                for (int e : incident[v])
+                    w = std::min(w, hex_scaled_jacobian(hex::corners_of(mesh.points, mesh.elements[e])));
+                return w;
+            };
+            for (int pass = 0; pass < 3; ++pass)
+                for (int v : released) {
+                    const Vec3 p = mesh.points[v];
+                    const Vec3 on_surface = surface.closest_point(p).point;
+                    if ((on_surface - p).norm() < 1e-12)
+                        continue;
+                    const double floor = std::min(worst_around(v), 0.4 * options.target_min_sj);
+                    for (double t : {1.0, 0.75, 0.5, 0.25}) {
+                        mesh.points[v] = t == 1.0 ? on_surface : Vec3(p + t * (on_surface - p));
+                        const double w = worst_around(v);
+                        if (w > 0 && w >= floor)
+                            break;
+                        mesh.points[v] = p;
+                    }
+                }
+        }
+        ImproveResult x = best_r;
+        min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
+        x.optimization = polished;
+        x.goal_reached = x.min_sj_after >= options.target_min_sj;
+        double off = 0;
+        for (int v : released)
+            off = std::max(off, surface.closest_point(mesh.points[v]).distance);
+        report(progress, MessageKind::info,
+               "released " + std::to_string(released.size()) + " surface node(s) of the inverted elements: " +
+                   std::to_string(best_r.inverted_after) + " -> " + std::to_string(x.inverted_after) +
+                   " inverted, the farthest " + std::to_string(off) + " mm off the surface" +
+                   (better(x, best_r) ? "" : "; not kept"));
+        if (better(x, best_r)) {
+            list_below_goal(mesh, options.target_min_sj, x);
+            best = mesh.points;
+            best_r = x;
+            r.untangling_kept = true;
+            r.released_nodes = static_cast<int>(released.size());
+            r.released_off_surface = off;
+        } else {
+            mesh.points = best;
         }
     }
     if (!r.gave_up && options.lp_round && best_r.inverted_after > 0) {

@@ -66,6 +66,18 @@ struct ImproveOptions {
     /// nodes sliding on the surface), then the optimiser runs again; kept only if better (fewer
     /// inverted, then a higher minimum). Before the linear-programming round.
     bool global_untangling = true;
+    /// When at most this many elements are still inverted after global untangling, the surface
+    /// nodes of those elements may leave the surface, and untangling and the optimiser run once
+    /// more; kept only if better. Where a corner of an element has all four of its nodes on the
+    /// surface and that corner is folded (over a rim or a part thinner than the elements),
+    /// sliding on the surface cannot open it; a node a little off the surface can. Then each
+    /// released node goes back onto the surface, or as far towards it (3/4, 1/2, 1/4 of the
+    /// way) as keeps the elements around at a scaled Jacobian of at least 0.4 x target_min_sj
+    /// (or as they are, if lower). The nodes
+    /// released, and how far off they end, are reported (ImproveResult::released_nodes,
+    /// ImproveResult::released_off_surface); the verdict of `run` names a boundary node off the
+    /// surface. 0: never.
+    int release_at_most = 20;
     /// Give up after the first round when it leaves at least `give_up_count` elements inverted
     /// and at least this fraction of all of them: the later rounds, the untangling and the
     /// linear-programming round are skipped (ImproveResult::gave_up). The mesh then starts too
@@ -94,7 +106,9 @@ struct ImproveResult {
     int untangling_runs = 0;   ///< times global untangling ran (ImproveOptions::global_untangling)
     UntangleResult untangling; ///< what it did: before as at its first run, after as at its last
     bool untangling_kept = false; ///< its result was better and was kept
-    /// The first round left so many elements inverted that the rest was skipped
+    int released_nodes = 0;           ///< surface nodes let off the surface (ImproveOptions::release_at_most)
+    double released_off_surface = 0;  ///< mm, the farthest of them from the surface at the end
+        /// The first round left so many elements inverted that the rest was skipped
     /// (ImproveOptions::give_up_fraction).
     bool gave_up = false;
     /// mm, how far the surface nodes moved from where they were given (along the surface, as a
