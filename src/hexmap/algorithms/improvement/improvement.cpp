@@ -310,6 +310,24 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
 
 } // namespace
 
+namespace {
+
+/// Roles for the untangler and the optimiser: the nodes that must stay on the surface
+/// (`surface_nodes`, or the boundary's if empty) slide on it, the others are free.
+std::vector<VertexRole> surface_roles(const HexMesh& mesh, const std::vector<char>& surface_nodes)
+{
+    const std::vector<char> on = surface_nodes.empty()
+                                     ? hex_topology(mesh.elements, static_cast<int>(mesh.points.size())).is_exterior
+                                     : surface_nodes;
+    std::vector<VertexRole> roles(mesh.points.size(), VertexRole::free);
+    for (size_t i = 0; i < on.size(); ++i)
+        if (on[i])
+            roles[i] = VertexRole::on_surface;
+    return roles;
+}
+
+} // namespace
+
 ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
                            const ImproveOptions& options, const ProgressCallback& progress)
 {
@@ -383,12 +401,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     // raises the minimum from there; kept only if better.
     if (!r.gave_up && options.global_untangling && best_r.inverted_after > 0) {
         mesh.points = best;
-        const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
-        const std::vector<char>& on = surface_nodes.empty() ? topo.is_exterior : surface_nodes;
-        std::vector<VertexRole> roles(mesh.points.size(), VertexRole::free);
-        for (size_t i = 0; i < on.size(); ++i)
-            if (on[i])
-                roles[i] = VertexRole::on_surface;
+        std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         HexOptimizationOptions o;
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
@@ -426,12 +439,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     if (!r.gave_up && options.release_at_most > 0 && best_r.inverted_after > 0 &&
         best_r.inverted_after <= options.release_at_most) {
         mesh.points = best;
-        const HexTopology topo = hex_topology(mesh.elements, static_cast<int>(mesh.points.size()));
-        const std::vector<char>& on = surface_nodes.empty() ? topo.is_exterior : surface_nodes;
-        std::vector<VertexRole> roles(mesh.points.size(), VertexRole::free);
-        for (size_t i = 0; i < on.size(); ++i)
-            if (on[i])
-                roles[i] = VertexRole::on_surface;
+        std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         std::vector<int> released;
         for (const Hex& h : mesh.elements)
             if (hex_scaled_jacobian(hex::corners_of(mesh.points, h)) <= 0)
