@@ -367,9 +367,10 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     ASSERT_EQ(r.code, 5) << r.err;
     EXPECT_NE(r.err.find("does not fit"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
-    // Let it go on (--max-misfit) to the mapping, which then fails on inverted blocks.
+    // Let it go on (--max-misfit) to the mapping, which then fails on inverted blocks (without the
+    // morph, which eases the blocks onto the ball far enough for untangling to open them).
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
-               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --max-misfit 100");
+               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --max-misfit 100 --no-morph");
     ASSERT_EQ(r.code, 6) << r.err;
     EXPECT_NE(r.err.find("inverted"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
@@ -399,11 +400,15 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
         p.x() += 100;
     io::write_stl(ball, moved);
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
-               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100");
+               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100 --no-morph");
     ASSERT_EQ(r.code, 6) << r.err;
     std::ifstream(out / "run-failed.json") >> failed;
-    ASSERT_FALSE(failed["inverted_blocks"]["worst"].empty());
-    for (const auto& w : failed["inverted_blocks"]["worst"])
+    // Whether the mapping or the improvement fails here depends on the registration's start;
+    // either way what is reported lies where the ball is.
+    const bool at_mapping = failed["failed_stage"] == "mapping";
+    const auto& listed = at_mapping ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
+    ASSERT_FALSE(listed.empty()) << failed.dump();
+    for (const auto& w : listed)
         EXPECT_GT(w["centroid_mm"][0].get<double>(), 40.0);
     const BlockStructure mirrored = io::read_blocks(out / "failed-blocks.vtk");
     Vec3 mean = Vec3::Zero();
@@ -533,28 +538,30 @@ TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
     EXPECT_FALSE(fs::exists(out));
 }
 
-// A run whose mesh keeps inverted elements (a C5 vertebra template onto another person's C5:
-// thin rims, see the README's limits) exits 6 and leaves no result; run-failed.json says where
-// the worst elements are, and --keep-failed adds the mesh under a name that is not a result.
+// A run whose mesh keeps inverted elements (a torus's template forced onto a ball) exits 6 and
+// leaves no result; run-failed.json says where the worst elements are, and --keep-failed adds
+// the mesh under a name that is not a result. The first round of improvement leaves so many
+// inverted that the others are skipped, and the message says the template does not fit.
 // (Should this case ever pass, the test needs another failing one.)
 TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
 {
-    HEXMAP_REQUIRE_SHARED(own, "vertebra/spinetoolkit_verse581_C5.stl");
-    HEXMAP_REQUIRE_SHARED(target, "vertebra/spinetoolkit_verse631_C5.stl");
-    const fs::path templ = dir_ / "c5.vtk", out = dir_ / "run";
-    Outcome r = hexmap("blocks " + own.string() + " --kind voxel --block-size 3 -o " + templ.string());
+    const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
+    io::write_stl(torus, test::make_torus(30, 10, 64, 32));
+    io::write_stl(ball, test::make_ellipsoid(40, 40, 40));
+    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 8 -o " + templ.string());
     ASSERT_EQ(r.code, 0) << r.err;
-    const std::string run = "run --template " + templ.string() + " --template-surface " + own.string() +
-                            " --target " + target.string() + " -o " + out.string() +
-                            " --no-figures --elements 4000 --improve-rounds 1";
+    const std::string run = "run --template " + templ.string() + " --template-surface " + torus.string() +
+                            " --target " + ball.string() + " -o " + out.string() + " --no-figures --max-misfit 100";
     r = hexmap(run);
     ASSERT_EQ(r.code, 6) << r.err;
     EXPECT_NE(r.err.find("still inverted after improvement"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("the template does not fit this bone well enough"), std::string::npos) << r.err;
     for (const char* f : {"mesh.vtu", "mesh.inp", "report.json", "report.md", "blocks.vtk", "failed-mesh.vtu"})
         EXPECT_FALSE(fs::exists(out / f)) << f;
     nlohmann::json failed;
     std::ifstream(out / "run-failed.json") >> failed;
     EXPECT_EQ(failed["failed_stage"], "improvement");
+    EXPECT_EQ(failed["gave_up_after_first_round"], true) << failed.dump();
     const auto& worst = failed["quality_improved"]["worst"];
     ASSERT_FALSE(worst.empty());
     EXPECT_LE(worst[0]["scaled_jacobian"].get<double>(), 0.0);

@@ -275,6 +275,9 @@ int run_run(const RunArgs& a, const Console& con)
                 p = mirror_transform(axis).apply(p);
             for (SurfaceMiss& m : r.fidelity.worst_misses)
                 m.point = mirror_transform(axis).apply(m.point);
+            for (QualitySummary* q : {&r.quality_meshed, &r.quality_improved})
+                for (WorstElement& w : q->worst)
+                    w.centroid = mirror_transform(axis).apply(w.centroid);
             mirror_hexes(r.failed_blocks.points, r.failed_blocks.blocks, axis);
         }
     } catch (const InvalidInput& e) {
