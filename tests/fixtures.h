@@ -91,4 +91,33 @@ inline BlockStructure blocks_on_ellipsoid(const SurfaceIndex& ellipsoid)
     return b;
 }
 
+/// The surface of the box [lo, hi], two triangles per side, outward.
+inline TriangleSurface box_surface(const Vec3& lo, const Vec3& hi)
+{
+    TriangleSurface box;
+    const BlockStructure b = make_box_blocks(1, 1, 1, lo, hi);
+    const HexTopology t = hex_topology(b.blocks, 8);
+    box.points = b.points;
+    for (const BlockFace& f : t.exterior_faces) {
+        box.triangles.push_back({f.v[0], f.v[1], f.v[2]});
+        box.triangles.push_back({f.v[0], f.v[2], f.v[3]});
+    }
+    return box;
+}
+
+/// Moves every interior node of `m` by up to `amplitude` / 2 mm per axis, a fixed pseudo-random
+/// sequence from `seed`: a tangled mesh whose boundary stays where it was.
+inline void scramble_interior(HexMesh& m, unsigned seed, double amplitude)
+{
+    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
+    unsigned state = seed;
+    auto rnd = [&state] {
+        state = state * 1103515245u + 12345u;
+        return ((state >> 8) & 0xffff) / 65535.0 - 0.5;
+    };
+    for (size_t i = 0; i < m.points.size(); ++i)
+        if (!t.is_exterior[i])
+            m.points[i] += amplitude * Vec3(rnd(), rnd(), rnd());
+}
+
 } // namespace hexmap::test

@@ -28,23 +28,8 @@ HexMesh box_mesh(int n, const Vec3& lo, const Vec3& hi)
     return mesh_blocks(b, nullptr, {Projection::none}).mesh;
 }
 
-/// The surface of the box [lo, hi], two triangles per side.
-TriangleSurface box_surface(const Vec3& lo, const Vec3& hi)
-{
-    TriangleSurface cube;
-    const BlockStructure cb = test::make_box_blocks(1, 1, 1, lo, hi);
-    const HexTopology ct = hex_topology(cb.blocks, 8);
-    for (const Vec3& p : cb.points)
-        cube.points.push_back(p);
-    for (const BlockFace& f : ct.exterior_faces) {
-        cube.triangles.push_back({f.v[0], f.v[1], f.v[2]});
-        cube.triangles.push_back({f.v[0], f.v[2], f.v[3]});
-    }
-    return cube;
-}
-
 /// The surface of the cube [0, 4]^3, two triangles per side.
-TriangleSurface cube_surface() { return box_surface(Vec3(0, 0, 0), Vec3(4, 4, 4)); }
+TriangleSurface cube_surface() { return test::box_surface(Vec3(0, 0, 0), Vec3(4, 4, 4)); }
 
 /// The 4x4x4 mesh of the cube [0, 4]^3 with its interior nodes scrambled by up to
 /// `amplitude` / 2 mm per axis (a fixed pseudo-random sequence from `seed`): many elements
@@ -52,15 +37,7 @@ TriangleSurface cube_surface() { return box_surface(Vec3(0, 0, 0), Vec3(4, 4, 4)
 HexMesh tangled_box(unsigned seed, double amplitude)
 {
     HexMesh m = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
-    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
-    unsigned state = seed;
-    auto rnd = [&state] {
-        state = state * 1103515245u + 12345u;
-        return ((state >> 8) & 0xffff) / 65535.0 - 0.5;
-    };
-    for (size_t i = 0; i < m.points.size(); ++i)
-        if (!t.is_exterior[i])
-            m.points[i] += amplitude * Vec3(rnd(), rnd(), rnd());
+    test::scramble_interior(m, seed, amplitude);
     return m;
 }
 
@@ -213,7 +190,7 @@ TEST(ImprovementTest, GivesUpWhenTheFirstRoundLeavesTooManyInverted)
 TEST(ImprovementTest, SurfaceNodesOfStuckElementsAreReleased)
 {
     const Vec3 lo(0, 0, 0), hi(8, 8, 1);
-    const SurfaceIndex idx(box_surface(lo, hi));
+    const SurfaceIndex idx(test::box_surface(lo, hi));
     HexMesh plate = mesh_blocks(test::make_box_blocks(1, 1, 1, lo, hi, {9, 9, 3}), nullptr, {Projection::none}).mesh;
     int top = -1;
     for (int i = 0; i < static_cast<int>(plate.points.size()); ++i)

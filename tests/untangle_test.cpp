@@ -29,31 +29,12 @@ int inverted_count(const std::vector<Vec3>& p, const std::vector<Hex>& hexes)
 HexMesh scrambled(int n, unsigned seed, double amplitude)
 {
     HexMesh m = box_mesh(n, n);
-    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
-    unsigned state = seed;
-    auto rnd = [&state] {
-        state = state * 1103515245u + 12345u;
-        return ((state >> 8) & 0xffff) / 65535.0 - 0.5;
-    };
-    for (size_t i = 0; i < m.points.size(); ++i)
-        if (!t.is_exterior[i])
-            m.points[i] += amplitude * Vec3(rnd(), rnd(), rnd());
+    test::scramble_interior(m, seed, amplitude);
     return m;
 }
 
 /// The surface of the cube [0, n]^3, two triangles per side.
-TriangleSurface cube_surface(double n)
-{
-    TriangleSurface cube;
-    const BlockStructure cb = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(n, n, n));
-    const HexTopology ct = hex_topology(cb.blocks, 8);
-    cube.points = cb.points;
-    for (const BlockFace& f : ct.exterior_faces) {
-        cube.triangles.push_back({f.v[0], f.v[1], f.v[2]});
-        cube.triangles.push_back({f.v[0], f.v[2], f.v[3]});
-    }
-    return cube;
-}
+TriangleSurface cube_surface(double n) { return test::box_surface(Vec3(0, 0, 0), Vec3(n, n, n)); }
 
 // The cause: a mesh whose interior is scrambled so far that the per-vertex optimiser locks
 // with elements still inverted (each of its moves would invert a neighbour). Moving all the
