@@ -96,6 +96,16 @@ vtk_module_autoinit(TARGETS hexmap_render MODULES VTK::RenderingOpenGL2 VTK::Ren
   VTK::InteractionStyle)
 hexmap_set_warnings(hexmap_render)
 
+# ---------------------------------------------------------------- workflow: one subject from files to files, cohorts
+add_library(hexmap_workflow
+  src/hexmap/workflow/report.cpp
+  src/hexmap/workflow/run_subject.cpp
+  src/hexmap/workflow/manifest.cpp
+  src/hexmap/workflow/batch.cpp)
+add_library(hexmap::workflow ALIAS hexmap_workflow)
+target_link_libraries(hexmap_workflow PUBLIC hexmap::hexmap nlohmann_json::nlohmann_json)
+hexmap_set_warnings(hexmap_workflow)
+
 # ---------------------------------------------------------------- command-line tool
 add_executable(hexmap_cli
   apps/hexmap/main.cpp
@@ -104,9 +114,10 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_mesh.cpp
   apps/hexmap/cmd_blocks.cpp
   apps/hexmap/cmd_run.cpp
-  apps/hexmap/cmd_correspondence.cpp)
+  apps/hexmap/cmd_correspondence.cpp
+  apps/hexmap/cmd_batch.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
-target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap hexmap::render CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(hexmap_cli PRIVATE hexmap::workflow hexmap::render CLI11::CLI11)
 hexmap_set_warnings(hexmap_cli)
 
 if(HEXMAP_BUILD_TESTS)

@@ -21,8 +21,10 @@ add_executable(hexmap_tests
   templates_test.cpp
   correspondence_test.cpp
   untangle_test.cpp
+  workflow_test.cpp
+  batch_test.cpp
 )
-target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest
+target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap hexmap::workflow GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)
 target_compile_definitions(hexmap_tests PRIVATE
   HEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

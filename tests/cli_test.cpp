@@ -22,6 +22,7 @@
 #include "hexmap/algorithms/templates/block_templates.h"
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/algorithms/meshing/meshing.h"
+#include "cli_runner.h"
 #include "fixtures.h"
 #include "test_data.h"
 
@@ -30,11 +31,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-    int code = -1;
-    std::string err;
-    std::string out;
-};
+using Outcome = test::CliOutcome;
 
 class CliTest : public ::testing::Test {
 protected:
@@ -47,23 +44,7 @@ protected:
     }
     void TearDown() override { fs::remove_all(dir_); }
 
-    Outcome hexmap(const std::string& args) const
-    {
-        const fs::path err = dir_ / "stderr.txt", out = dir_ / "stdout.txt";
-        const std::string cmd = std::string(HEXMAP_CLI) + " " + args + " >" + out.string() + " 2>" + err.string();
-        const int status = std::system(cmd.c_str());
-        Outcome r;
-        r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-        auto slurp = [](const fs::path& p) {
-            std::ifstream in(p);
-            std::stringstream ss;
-            ss << in.rdbuf();
-            return ss.str();
-        };
-        r.err = slurp(err);
-        r.out = slurp(out);
-        return r;
-    }
+    Outcome hexmap(const std::string& args) const { return test::run_hexmap(args, dir_); }
 
     static std::string ex(const char* f) { return (test::example_dir() / f).string(); }
     std::string map_args(const std::string& target) const
@@ -322,6 +303,7 @@ TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
         std::string target;
         int code;
         const char* words;
+        bool after_reading;
     };
     // A target in metres instead of mm: the bundled phalanx scaled by 1/1000.
     TriangleSurface small = io::read_surface(ex("opensim_mobl_r_index_proximal.stl"));
@@ -329,9 +311,12 @@ TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
         p *= 0.001;
     const fs::path metres = dir_ / "metres.stl";
     io::write_stl(metres, small);
+    // An input that cannot be read leaves nothing at all (not even the output directory); a
+    // failure after reading leaves run-failed.json alone.
     const Fault faults[] = {
-        {"truncated", truncated_stl().string(), 3, "truncated"},
-        {"metres", metres.string(), 5, "smaller"},
+        {"truncated", truncated_stl().string(), 3, "truncated", false},
+        {"mistyped", (dir_ / "no_such_bone.stl").string(), 3, "no_such_bone.stl", false},
+        {"metres", metres.string(), 5, "smaller", true},
     };
     for (const Fault& f : faults) {
         const fs::path out = dir_ / (std::string("out_") + f.name);
@@ -340,7 +325,8 @@ TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
         EXPECT_NE(r.err.find(f.words), std::string::npos) << f.name << ": " << r.err;
         EXPECT_FALSE(fs::exists(out / "mesh.vtu")) << f.name;
         EXPECT_FALSE(fs::exists(out / "report.json")) << f.name;
-        EXPECT_TRUE(fs::exists(out / "run-failed.json")) << f.name;
+        EXPECT_EQ(fs::exists(out / "run-failed.json"), f.after_reading) << f.name;
+        EXPECT_EQ(fs::exists(out), f.after_reading) << f.name;
     }
     const fs::path out = dir_ / "out_tetra";
     const Outcome r = hexmap("run --template " + tetra_blocks().string() + " --template-surface " +
@@ -615,6 +601,95 @@ TEST_F(CliTest, SlowVoxelTemplateOfOnePhalanxOntoAnother)
     EXPECT_TRUE(rep["verdict"]["pass"].get<bool>()) << rep["verdict"].dump();
     EXPECT_FALSE(rep["blocks"]["pillow_layer_added"].get<bool>());
     EXPECT_EQ(rep["elements"].get<long long>(), element_count(t.seeds)); // the template's own seeds
+}
+
+
+// A surface that is not the template's own is refused at once, naming it, before any work.
+TEST_F(CliTest, RunRefusesATemplateSurfaceThatIsNotTheTemplatesOwn)
+{
+    TriangleSurface far = io::read_surface(ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl"));
+    for (Vec3& p : far.points)
+        p += Vec3(200, 0, 0);
+    const fs::path wrong = dir_ / "elsewhere.stl", out = dir_ / "run";
+    io::write_stl(wrong, far);
+    const Outcome r = hexmap("run --template " + ex("1P_4Box_Gaus05Hypercube.vtk") + " --template-surface " +
+                             wrong.string() + " --target " + ex("opensim_mobl_r_index_proximal.stl") + " -o " +
+                             out.string() + " --no-figures");
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("elsewhere.stl: not the surface of the template"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+// A valid mesh that misses a goal has its own exit code (7), and report.json says so; element
+// ids in messages are those of mesh.inp.
+TEST_F(CliTest, RunMissingAGoalExitsSevenAndNamesTheElementAsInTheDeck)
+{
+    const fs::path out = dir_ / "run";
+    const Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) +
+                             " --elements 1500 --improve-rounds 1 --goal-min-sj 0.98 --no-figures");
+    ASSERT_EQ(r.code, 7) << r.err;
+    const nlohmann::json rep = nlohmann::json::parse(test::slurp(out / "report.json"));
+    EXPECT_EQ(rep["exit_code"].get<int>(), 7);
+    EXPECT_EQ(rep["verdict"]["status"].get<std::string>(), "goals_missed");
+    EXPECT_FALSE(rep["verdict"]["pass"].get<bool>());
+    const auto& worst = rep["quality_improved"]["worst"][0];
+    EXPECT_EQ(worst["inp_element"].get<int>(), worst["element"].get<int>() + 1);
+    const std::string named = "worst element " + std::to_string(worst["inp_element"].get<int>()) + " of mesh.inp";
+    EXPECT_NE(r.out.find(named), std::string::npos) << r.out;
+    // That element of the deck is the worst one: its nodes are those of the mesh's element.
+    const HexMesh mesh = io::read_hex_mesh(out / "mesh.inp");
+    const QualitySummary q = summarize_quality(mesh);
+    EXPECT_NEAR(q.scaled_jacobian[worst["element"].get<size_t>()], q.min_scaled_jacobian, 1e-9);
+    // Same-side bone, no mirror hint.
+    EXPECT_EQ(r.out.find("mirror"), std::string::npos) << r.out;
+    EXPECT_EQ(r.err.find("mirror"), std::string::npos) << r.err;
+}
+
+// The mirror hint comes only when a mirrored trial would help: a template that does not fit a
+// bone of its own side gets none.
+TEST_F(CliTest, RunGivesNoMirrorHintOnABoneOfTheTemplatesSide)
+{
+    const fs::path out = dir_ / "run";
+    const Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) +
+                             " --elements 1500 --max-misfit 0.05 --no-figures");
+    EXPECT_EQ(r.code, 5) << r.err;
+    EXPECT_NE(r.err.find("does not fit"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("--mirror-target"), std::string::npos) << r.err;
+}
+
+// Seeds computed per subject give each subject its own numbering: said, with what to do instead.
+TEST_F(CliTest, RunWarnsThatAnElementSizeGivesEachSubjectItsOwnNumbering)
+{
+    const fs::path out = dir_ / "run";
+    const Outcome r = hexmap(run_args(ex("opensim_mobl_r_index_proximal.stl"), out) +
+                             " --elements 1500 --improve-rounds 1 --no-figures");
+    EXPECT_TRUE(r.code == 0 || r.code == 7) << r.err;
+    EXPECT_NE(r.err.find("different node and element numberings"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("hexmap blocks --element-size"), std::string::npos) << r.err;
+}
+
+
+// The mirror hint where it helps: a left femur onto a right femur's template gets it (with the
+// axis), a right femur does not. The runs are stopped early by a misfit limit no femur meets.
+TEST_F(CliTest, SlowRunHintsAtMirroringOnlyForABoneOfTheOtherSide)
+{
+    HEXMAP_REQUIRE_SHARED(templ_surface, "femur/staple_TLEM2_MRI_femur_r.stl");
+    HEXMAP_REQUIRE_SHARED(left, "femur/staple_JIA_MRI_femur_l.stl");
+    HEXMAP_REQUIRE_SHARED(right, "femur/staple_JIA_MRI_femur_r.stl");
+    const fs::path templ = dir_ / "femur.vtk";
+    ASSERT_EQ(hexmap("-q blocks " + templ_surface.string() + " -o " + templ.string()).code, 0);
+    auto run = [&](const fs::path& target, const char* name) {
+        return hexmap("run --template " + templ.string() + " --template-surface " + templ_surface.string() +
+                      " --target " + target.string() + " -o " + (dir_ / name).string() +
+                      " --max-misfit 0.1 --no-figures");
+    };
+    const Outcome l = run(left, "left"), r = run(right, "right");
+    EXPECT_EQ(l.code, 5) << l.err;
+    EXPECT_EQ(r.code, 5) << r.err;
+    EXPECT_NE(l.err.find("mirror it with --mirror-target x"), std::string::npos) << l.err;
+    EXPECT_EQ(r.err.find("--mirror-target"), std::string::npos) << r.err;
+    const nlohmann::json failed = nlohmann::json::parse(test::slurp(dir_ / "left/run-failed.json"));
+    EXPECT_EQ(failed["mirror_hint"].get<std::string>(), "x");
 }
 
 } // namespace

@@ -17,13 +17,14 @@
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 #include "hexmap/core/surface.h"
+#include "hexmap/workflow/report.h"
 
 namespace hexmap::cli {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-/// Exit codes, one per kind of failure.
+/// Exit codes, one per kind of failure (`run`: workflow::exit_code).
 enum Exit : int {
     ok = 0,
     internal_error = 1,
@@ -31,7 +32,8 @@ enum Exit : int {
     io_error = 3,            ///< a file missing, unreadable, malformed or not writable
     invalid_input = 4,       ///< readable but unusable data
     registration_failed = 5, ///< registration did not converge or gave an implausible fit
-    goal_missed = 6,         ///< the result does not meet its validity goals
+    goal_missed = 6,         ///< the result does not meet its validity goals (an inverted block or element)
+    valid_goals_missed = 7,  ///< `run`: a valid mesh written, but some goal of the verdict missed
 };
 
 /// An error that ends a command with a given exit code and message.
@@ -63,6 +65,7 @@ void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>
 void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_correspondence_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()
@@ -107,27 +110,21 @@ void check_outputs(const std::vector<fs::path>& outputs, bool force);
 void check_blocks_output(const fs::path& p);
 /// "(see R)" when a report file is written, else a hint to ask for one.
 std::string see_report(const fs::path& report);
-/// A length for messages: one decimal ("8.0 mm"), more significant digits below 1 mm.
-std::string format_mm(double v);
 /// The registration mode named by --mode ("rigid", "similarity" or "affine").
 RegistrationMode registration_mode(const std::string& name);
 /// Refuses a registration whose scale says the units differ, warns about a poor fit.
 void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con);
-/// Writes JSON through a temporary file.
-void write_json(const fs::path& p, const json& j);
-/// Reads and checks a surface; warnings go to the console; figures into `report` if given.
+/// Reads and checks a surface (workflow::load_surface); warnings go to the console.
 TriangleSurface load_surface(const fs::path& p, const Console& con, json* report);
-/// Reads and checks blocks; seeds computed from `element_size` (mm; 0: diagonal / 40) when absent.
+/// Reads and checks blocks (workflow::load_blocks); seeds computed from `element_size` when absent.
 BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const Console& con, json* report);
 
-/// JSON of a quality summary (without the per-element vector).
-json quality_json(const QualitySummary& q);
-/// JSON of distance statistics (mm).
-json distance_json(const DistanceStats& s);
-/// JSON of a surface fidelity.
-json fidelity_json(const SurfaceFidelity& f);
-/// Human-readable lines of a quality summary, in columns (one column per summary).
-std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,
-                          const std::vector<const SurfaceFidelity*>& f);
+using workflow::distance_json;
+using workflow::fidelity_json;
+using workflow::format_mm;
+using workflow::quality_json;
+using workflow::quality_table;
+using workflow::write_json;
+using workflow::read_json;
 
 } // namespace hexmap::cli

@@ -1,0 +1,100 @@
+// hexmap batch: every subject of a manifest with one template, then the population's outputs.
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "hexmap/workflow/batch.h"
+
+namespace hexmap::cli {
+
+namespace {
+
+struct BatchArgs {
+    workflow::BatchOptions o;
+    std::string template_side, mirror_axis = "x", run_options;
+    bool plan_only = false, no_population = false;
+};
+
+int run_batch_command(BatchArgs& a, const Console& con)
+{
+    a.o.manifest_options.template_side = a.template_side;
+    a.o.manifest_options.side_mirror_axis = a.mirror_axis[0] - 'x';
+    a.o.executable = fs::read_symlink("/proc/self/exe");
+    std::istringstream words(a.run_options);
+    for (std::string w; words >> w;)
+        a.o.run_options.push_back(w);
+    for (const std::string& w : a.o.run_options)
+        if (w == "-o" || w == "--output" || w == "--target" || w == "--template" || w == "--template-surface")
+            throw CommandError(usage_error, "--run-options must not set " + w + ": batch sets it per subject");
+    if (a.plan_only) {
+        const json plan = workflow::plan_batch(a.o);
+        fs::create_directories(a.o.outdir);
+        write_json(a.o.outdir / "plan.json", plan);
+        if (!con.quiet)
+            std::printf("wrote %s (%zu subjects)\n", (a.o.outdir / "plan.json").string().c_str(),
+                        plan["subjects"].size());
+        return ok;
+    }
+    const workflow::BatchResult r = workflow::run_batch(a.o, con.callback());
+    std::printf("batch: %zu subjects, %d passed, %d valid with goals missed, %d failed (%d up to date, not run "
+                "again), %.1f s in all\n",
+                r.subjects.size(), r.passed, r.goals_missed, r.failed, r.skipped, r.seconds);
+    for (const workflow::BatchSubject& s : r.subjects)
+        if (s.exit_code != 0 && s.exit_code != 7)
+            std::printf("  failed: %s (exit %d): %s\n", s.subject.c_str(), s.exit_code, s.summary.c_str());
+    if (!a.no_population) {
+        // The population's outputs, by the same command the workflow's aggregate rule calls.
+        std::fflush(stdout);
+        const pid_t pid = ::fork();
+        if (pid == 0) {
+            const std::string self = a.o.executable.string(), dir = a.o.outdir.string();
+            const char* argv[] = {self.c_str(), "population", dir.c_str(), "--force", nullptr};
+            ::execv(argv[0], const_cast<char* const*>(argv));
+            ::_exit(1);
+        }
+        int status = 0;
+        if (pid < 0 || ::waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+            std::cerr << "hexmap: error: the population's outputs could not be written (hexmap population "
+                      << a.o.outdir.string() << ")\n";
+            return internal_error;
+        }
+    }
+    return workflow::batch_exit_code(r);
+}
+
+} // namespace
+
+void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& out)
+{
+    auto a = std::make_shared<BatchArgs>();
+    CLI::App* c = app.add_subcommand(
+        "batch", "every subject of a manifest (CSV: subject,surface[,side][,mirror][,options]) with one template, "
+                 "each by `hexmap run` in a process of its own, then the population's outputs; exit 0 all passed, "
+                 "7 all valid but goals missed, 9 a subject failed");
+    c->add_option("manifest", a->o.manifest, "CSV with a header: subject, surface (relative to the manifest), "
+                                             "optional side (left|right), mirror (x|y|z), options (more run options)")
+        ->required();
+    c->add_option("--template", a->o.template_blocks, "template building blocks (.vtk or .vtu)")->required();
+    c->add_option("--template-surface", a->o.template_surface, "the bone surface the template was made on")->required();
+    c->add_option("-o,--output", a->o.outdir, "output directory (DIR/subjects/<subject>/ per subject)")->required();
+    c->add_option("-j,--jobs", a->o.jobs, "subjects run at once")->check(CLI::Range(1, 256))->capture_default_str();
+    c->add_option("--template-side", a->template_side,
+                  "the side of the template's bone: subjects of the other side (manifest column `side`) are mirrored")
+        ->check(CLI::IsMember({"left", "right"}));
+    c->add_option("--mirror-axis", a->mirror_axis, "the axis across the body, in which other-side subjects are mirrored")
+        ->check(CLI::IsMember({"x", "y", "z"}))
+        ->capture_default_str();
+    c->add_option("--run-options", a->run_options,
+                  "options given to every `hexmap run` (quoted, e.g. \"--no-figures --improve-rounds 2\")");
+    c->add_flag("--plan-only", a->plan_only, "write DIR/plan.json (each subject's run arguments) and stop");
+    c->add_flag("--rerun", a->o.rerun, "run every subject again, even those whose results are up to date");
+    c->add_flag("--retry-failed", a->o.retry_failed, "run again the subjects that failed (others up to date are kept)");
+    c->add_flag("--no-population", a->no_population, "skip the population's outputs (hexmap population DIR)");
+    out.push_back({c, [a, &con] { return run_batch_command(*a, con); }});
+}
+
+} // namespace hexmap::cli

@@ -1,0 +1,63 @@
+#pragma once
+/// \file report.h
+/// \brief Pieces shared by every entry point of the chain (the command-line tool, batches,
+/// workflows): reading inputs with their checks, and the JSON figures of reports.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/quality/quality.h"
+#include "hexmap/core/blocks.h"
+#include "hexmap/core/progress.h"
+#include "hexmap/core/surface.h"
+
+namespace hexmap::workflow {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+/// Reads and checks a surface (prepare_surface); its warnings, and one when its size suggests
+/// other units than mm, go to `progress`; its figures into `*report` when given.
+/// \throw IoError, InvalidInput naming the file.
+TriangleSurface load_surface(const fs::path& p, const ProgressCallback& progress, json* report);
+
+/// Reads and checks blocks (check_blocks, inside-out blocks reordered when `reorder`); seeds
+/// computed for `element_size` (mm; 0: the blocks' diagonal / 40) when the file has none.
+/// \throw IoError, InvalidInput naming the file.
+BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const ProgressCallback& progress,
+                           json* report);
+
+/// A checksum of a file's bytes ("fnv1a64:" and 16 hex digits), to tell whether an input changed.
+/// \throw IoError when the file cannot be read.
+std::string file_checksum(const fs::path& p);
+
+/// The numbering of a mesh as one string ("fnv1a64:" and 16 hex digits) over its node count and
+/// each element's node ids in order: equal strings, same numbering.
+std::string connectivity_hash(const HexMesh& mesh);
+
+/// Writes JSON (indented) through a temporary file. \throw IoError.
+void write_json(const fs::path& p, const json& j);
+/// Reads a JSON file. \throw IoError naming the file when it cannot be read or parsed.
+json read_json(const fs::path& p);
+
+/// A length for messages: one decimal ("8.0 mm"), three significant digits below 1 mm.
+std::string format_mm(double v);
+
+/// JSON of a quality summary (without the per-element vector); element ids count from 0, as in
+/// the mesh arrays; `inp_element` gives the id the element has in an Abaqus deck (from 1).
+json quality_json(const QualitySummary& q);
+/// JSON of distance statistics (mm).
+json distance_json(const DistanceStats& s);
+/// JSON of a surface fidelity.
+json fidelity_json(const SurfaceFidelity& f);
+
+/// Human-readable lines of quality summaries, in columns (one per summary, headed by `names`);
+/// the surface rows for the summaries whose fidelity `f[i]` is given.
+std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,
+                          const std::vector<const SurfaceFidelity*>& f);
+
+} // namespace hexmap::workflow

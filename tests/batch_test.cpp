@@ -1,0 +1,178 @@
+// hexmap batch as a user runs it: every subject of a manifest, one failure stopping no other,
+// the numbering checked, and a batch started again redoing only what is not done.
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.h"
+#include "hexmap/core/surface.h"
+#include "hexmap/io/io.h"
+#include "test_data.h"
+
+namespace hexmap {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+class BatchTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir_ = fs::temp_directory_path() /
+               ("hexmap_batch_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_ / "bones");
+        // A right bone (the bundled target) and its mirror image, a left one.
+        fs::copy_file(ex("opensim_mobl_r_index_proximal.stl"), dir_ / "bones/right.stl");
+        TriangleSurface left = io::read_surface(ex("opensim_mobl_r_index_proximal.stl"));
+        for (Vec3& p : left.points)
+            p.x() = -p.x();
+        for (Tri& t : left.triangles)
+            std::swap(t[1], t[2]);
+        io::write_stl(dir_ / "bones/left.stl", left);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+
+    static std::string ex(const char* f) { return (test::example_dir() / f).string(); }
+    fs::path manifest(const std::string& rows) const
+    {
+        const fs::path m = dir_ / "cohort.csv";
+        std::ofstream(m) << "subject,surface,side\n" << rows;
+        return m;
+    }
+    /// The batch's arguments; the template's own seeds, so that every subject has the same numbering.
+    std::string batch_args(const fs::path& m, const fs::path& out, const std::string& more = "") const
+    {
+        return "batch " + m.string() + " --template " + ex("1P_4Box_Gaus05Hypercube.vtk") + " --template-surface " +
+               ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") + " --template-side right -o " + out.string() +
+               " --no-population --run-options \"--no-figures --improve-rounds 1" + more + "\"";
+    }
+    test::CliOutcome hexmap(const std::string& args) const { return test::run_hexmap(args, dir_); }
+    static json report(const fs::path& subject) { return json::parse(test::slurp(subject / "report.json")); }
+    static int exit_code(const fs::path& subject) { return std::stoi(test::slurp(subject / "exit_code")); }
+    fs::path dir_;
+};
+
+TEST_F(BatchTest, RunsEverySubjectAFailureStopsNoOtherAndTheNumberingIsChecked)
+{
+    const fs::path m = manifest("right,bones/right.stl,right\nleft,bones/left.stl,left\nabsent,bones/absent.stl,right\n");
+    const fs::path out = dir_ / "out";
+    const auto r = hexmap(batch_args(m, out));
+    EXPECT_EQ(r.code, 9) << r.out << r.err; // a subject failed
+    EXPECT_NE(r.out.find("3 subjects"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("failed: absent (exit 3)"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("absent.stl"), std::string::npos) << r.err; // the progress line names the file
+    const fs::path right = out / "subjects/right", left = out / "subjects/left", absent = out / "subjects/absent";
+    for (const fs::path& s : {right, left}) {
+        const int code = exit_code(s);
+        EXPECT_TRUE(code == 0 || code == 7) << s << ": " << test::slurp(s / "run.log");
+        EXPECT_TRUE(fs::exists(s / "mesh.vtu")) << s;
+        EXPECT_EQ(report(s)["exit_code"].get<int>(), code);
+        EXPECT_EQ(report(s)["verdict"]["status"].get<std::string>(), code == 0 ? "pass" : "goals_missed");
+    }
+    // The left bone was mirrored onto the right template, and numbered as the right one.
+    EXPECT_EQ(report(left)["mirror_target"].get<std::string>(), "x");
+    EXPECT_TRUE(report(right)["mirror_target"].is_null());
+    EXPECT_EQ(report(left)["connectivity_hash"], report(right)["connectivity_hash"]);
+    EXPECT_EQ(report(left)["elements"], report(right)["elements"]);
+    // The failing subject: its exit code and log say why; no result.
+    EXPECT_EQ(exit_code(absent), 3);
+    EXPECT_NE(test::slurp(absent / "run.log").find("absent.stl"), std::string::npos);
+    EXPECT_FALSE(fs::exists(absent / "mesh.vtu"));
+    // The plan holds each subject's exact run arguments.
+    const json plan = json::parse(test::slurp(out / "plan.json"));
+    ASSERT_EQ(plan["subjects"].size(), 3u);
+    EXPECT_EQ(plan["subjects"][1]["mirror"].get<std::string>(), "x");
+    const auto& run = plan["subjects"][1]["run"];
+    EXPECT_EQ(run[0].get<std::string>(), "run");
+    EXPECT_NE(std::find(run.begin(), run.end(), "--mirror-target"), run.end());
+}
+
+TEST_F(BatchTest, StartedAgainItRunsOnlyWhatChanged)
+{
+    const fs::path m = manifest("right,bones/right.stl,right\nleft,bones/left.stl,left\n");
+    const fs::path out = dir_ / "out";
+    ASSERT_NE(hexmap(batch_args(m, out)).code, 9);
+    const auto t_right = fs::last_write_time(out / "subjects/right/mesh.vtu");
+    const auto t_left = fs::last_write_time(out / "subjects/left/mesh.vtu");
+    // Nothing changed: nothing runs.
+    auto r = hexmap(batch_args(m, out));
+    EXPECT_NE(r.err.find("0 to run, 2 up to date"), std::string::npos) << r.err;
+    EXPECT_EQ(fs::last_write_time(out / "subjects/right/mesh.vtu"), t_right);
+    // One surface changed (its checksum differs): that subject alone runs again.
+    TriangleSurface s = io::read_surface(dir_ / "bones/left.stl");
+    for (Vec3& p : s.points)
+        p *= 1.01;
+    io::write_stl(dir_ / "bones/left.stl", s);
+    r = hexmap(batch_args(m, out));
+    EXPECT_NE(r.err.find("1 to run, 1 up to date"), std::string::npos) << r.err;
+    EXPECT_EQ(fs::last_write_time(out / "subjects/right/mesh.vtu"), t_right);
+    EXPECT_NE(fs::last_write_time(out / "subjects/left/mesh.vtu"), t_left);
+    // Other run options: every subject runs again.
+    r = hexmap(batch_args(m, out, " --goal-min-sj 0.2"));
+    EXPECT_NE(r.err.find("2 to run, 0 up to date"), std::string::npos) << r.err;
+}
+
+TEST_F(BatchTest, KilledHalfWayAndStartedAgainItRedoesOnlyTheUnfinishedSubjects)
+{
+    const fs::path m = manifest("first,bones/right.stl,right\nsecond,bones/left.stl,left\nthird,bones/right.stl,right\n");
+    const fs::path out = dir_ / "out";
+    // Start the batch (one subject at a time) and kill it, with SIGKILL, once the first subject is done.
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        const std::string cmd = "exec " + std::string(HEXMAP_CLI) + " " + batch_args(m, out) + " -j 1 >" +
+                                (dir_ / "killed.out").string() + " 2>&1";
+        ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (!fs::exists(out / "subjects/first/exit_code") && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(fs::exists(out / "subjects/first/exit_code")) << test::slurp(dir_ / "killed.out");
+    ASSERT_FALSE(fs::exists(out / "subjects/third/exit_code")) << "the batch ended before it was killed";
+    // The run it was in the middle of dies with it: give it a moment, then nothing is half-written.
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    EXPECT_FALSE(fs::exists(out / "subjects/second/batch-stamp.json"));
+    const auto t_first = fs::last_write_time(out / "subjects/first/mesh.vtu");
+
+    const auto r = hexmap(batch_args(m, out) + " -j 2");
+    EXPECT_NE(r.err.find("2 to run, 1 up to date"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("first: up to date"), std::string::npos) << r.err;
+    EXPECT_EQ(fs::last_write_time(out / "subjects/first/mesh.vtu"), t_first);
+    for (const char* s : {"first", "second", "third"}) {
+        const int code = exit_code(out / "subjects" / s);
+        EXPECT_TRUE(code == 0 || code == 7) << s;
+        EXPECT_TRUE(fs::exists(out / "subjects" / s / "mesh.vtu")) << s;
+    }
+    // The same template, the same numbering, the same mesh for the same bone.
+    EXPECT_EQ(test::slurp(out / "subjects/first/mesh.inp"), test::slurp(out / "subjects/third/mesh.inp"));
+}
+
+TEST_F(BatchTest, BadManifestOrTemplateStopsBeforeAnythingRuns)
+{
+    const fs::path out = dir_ / "out";
+    auto r = hexmap(batch_args(manifest("right,bones/right.stl,sideways\n"), out));
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("cohort.csv:2"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    r = hexmap("batch " + manifest("right,bones/right.stl,right\n").string() + " --template " + (dir_ / "no.vtk").string() +
+               " --template-surface " + ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") +
+               " --template-side right -o " + out.string());
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("no.vtk"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
+} // namespace
+} // namespace hexmap

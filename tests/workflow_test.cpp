@@ -1,0 +1,135 @@
+// The workflow layer: manifests, numbering hashes.
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "hexmap/core/errors.h"
+#include "hexmap/workflow/manifest.h"
+#include "hexmap/workflow/report.h"
+
+namespace hexmap {
+namespace {
+
+namespace fs = std::filesystem;
+using workflow::read_manifest;
+
+class ManifestTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir_ = fs::temp_directory_path() /
+               ("hexmap_manifest_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    fs::path write(const std::string& text) const
+    {
+        const fs::path p = dir_ / "m.csv";
+        std::ofstream(p) << text;
+        return p;
+    }
+    fs::path dir_;
+};
+
+TEST_F(ManifestTest, ReadsColumnsInAnyOrderWithCommentsQuotesAndRelativePaths)
+{
+    const fs::path m = write("# a cohort\nsurface,Subject,side,options\n"
+                             "bones/a.stl,A,right,\n\n"
+                             "/abs/b.stl,B-2,left,\"--elements 2000  --no-figures\"\n"
+                             "c.stl,c.3,,\n");
+    workflow::ManifestOptions o;
+    o.template_side = "right";
+    const auto r = read_manifest(m, o);
+    ASSERT_EQ(r.subjects.size(), 3u);
+    EXPECT_EQ(r.subjects[0].subject, "A");
+    EXPECT_EQ(r.subjects[0].surface, dir_ / "bones/a.stl");
+    EXPECT_EQ(r.subjects[0].mirror_axis, -1); // same side as the template
+    EXPECT_EQ(r.subjects[1].surface, fs::path("/abs/b.stl"));
+    EXPECT_EQ(r.subjects[1].mirror_axis, 0); // the other side: mirrored in x
+    EXPECT_EQ(r.subjects[1].options, (std::vector<std::string>{"--elements", "2000", "--no-figures"}));
+    EXPECT_EQ(r.subjects[1].line, 5);
+    EXPECT_EQ(r.subjects[2].side, "");
+    EXPECT_EQ(r.subjects[2].mirror_axis, -1);
+}
+
+TEST_F(ManifestTest, AnExplicitMirrorAxisWins)
+{
+    workflow::ManifestOptions o;
+    o.template_side = "right";
+    o.side_mirror_axis = 2;
+    const auto r = read_manifest(write("subject,surface,side,mirror\nL,l.stl,left,\nR,r.stl,right,y\nN,n.stl,left,none\n"), o);
+    EXPECT_EQ(r.subjects[0].mirror_axis, 2);
+    EXPECT_EQ(r.subjects[1].mirror_axis, 1);
+    EXPECT_EQ(r.subjects[2].mirror_axis, -1);
+}
+
+TEST_F(ManifestTest, BadManifestsNameTheFileLineAndProblem)
+{
+    struct Case {
+        const char* name;
+        const char* text;
+        const char* words;
+    };
+    const Case cases[] = {
+        {"empty", "# nothing\n", "empty manifest"},
+        {"no_surface_column", "subject,side\nA,left\n", "subject and surface"},
+        {"unknown_column", "subject,surface,weight\nA,a.stl,3\n", "unknown column 'weight'"},
+        {"repeated_subject", "subject,surface\nA,a.stl\nA,b.stl\n", "m.csv:3: subject 'A' appears twice"},
+        {"slash_in_subject", "subject,surface\na/b,a.stl\n", "only letters"},
+        {"no_surface", "subject,surface\nA,\n", "has no surface"},
+        {"bad_side", "subject,surface,side\nA,a.stl,up\n", "must be left or right"},
+        {"side_without_template_side", "subject,surface,side\nA,a.stl,left\n", "--template-side"},
+        {"bad_mirror", "subject,surface,mirror\nA,a.stl,w\n", "must be x, y or z"},
+        {"too_many_fields", "subject,surface\nA,a.stl,x\n", "3 fields"},
+        {"open_quote", "subject,surface\n\"A,a.stl\n", "quote is not closed"},
+        {"no_subject", "subject,surface\n", "lists no subject"},
+    };
+    for (const Case& c : cases) {
+        try {
+            read_manifest(write(c.text));
+            ADD_FAILURE() << c.name << ": accepted";
+        } catch (const InvalidInput& e) {
+            EXPECT_NE(std::string(e.what()).find(c.words), std::string::npos) << c.name << ": " << e.what();
+            EXPECT_NE(std::string(e.what()).find("m.csv"), std::string::npos) << c.name << ": " << e.what();
+        }
+    }
+    EXPECT_THROW(read_manifest(dir_ / "absent.csv"), IoError);
+}
+
+HexMesh two_hexes()
+{
+    HexMesh m;
+    for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+                m.points.emplace_back(i, j, k);
+    m.elements = {Hex{0, 1, 3, 2, 4, 5, 7, 6}, Hex{4, 5, 7, 6, 8, 9, 11, 10}};
+    return m;
+}
+
+TEST(ConnectivityHash, EqualForTheSameNumberingWhateverTheCoordinates)
+{
+    HexMesh a = two_hexes(), b = two_hexes();
+    for (Vec3& p : b.points)
+        p *= 2.5;
+    EXPECT_EQ(workflow::connectivity_hash(a), workflow::connectivity_hash(b));
+    EXPECT_EQ(workflow::connectivity_hash(a).rfind("fnv1a64:", 0), 0u);
+}
+
+TEST(ConnectivityHash, DiffersWhenTheNumberingDoes)
+{
+    const std::string h = workflow::connectivity_hash(two_hexes());
+    HexMesh swapped_elements = two_hexes();
+    std::swap(swapped_elements.elements[0], swapped_elements.elements[1]);
+    HexMesh swapped_nodes = two_hexes();
+    std::swap(swapped_nodes.elements[0][1], swapped_nodes.elements[0][2]);
+    HexMesh extra_node = two_hexes();
+    extra_node.points.emplace_back(5, 5, 5);
+    EXPECT_NE(workflow::connectivity_hash(swapped_elements), h);
+    EXPECT_NE(workflow::connectivity_hash(swapped_nodes), h);
+    EXPECT_NE(workflow::connectivity_hash(extra_node), h);
+}
+
+} // namespace
+} // namespace hexmap
