@@ -26,7 +26,7 @@ protected:
     void SetUp() override
     {
         dir_ = fs::temp_directory_path() /
-               ("hexmap_batch_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+               ("hexmap_batch_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_ / "bones");
         // A right bone (the bundled target) and its mirror image, a left one.

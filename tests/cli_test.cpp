@@ -6,6 +6,8 @@
 
 #include <sys/wait.h>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <vtkImageData.h>
@@ -38,7 +40,7 @@ protected:
     void SetUp() override
     {
         dir_ = fs::temp_directory_path() /
-               ("hexmap_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+               ("hexmap_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_);
     }

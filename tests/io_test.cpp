@@ -936,6 +936,23 @@ TEST_F(IoTest, RealIaFemeshBlocks)
         EXPECT_EQ(r.blocks, b.blocks);
         EXPECT_EQ(r.seeds, b.seeds);
     }
+    // IA-FEMesh's file does not say which surface it was made on.
+    EXPECT_TRUE(b.surface_checksum.empty());
+}
+
+// A template remembers the checksum of its surface in the legacy file's title.
+TEST_F(IoTest, BlocksKeepTheirSurfaceChecksumInTheLegacyTitle)
+{
+    hexmap::BlockStructure b = hexmap::io::read_blocks(hexmap::test::example_dir() / "1P_4Box_Gaus05Hypercube.vtk");
+    b.surface_checksum = "fnv1a64:0123456789abcdef";
+    const fs::path out = dir_ / "t.vtk";
+    hexmap::io::write_blocks(out, b);
+    EXPECT_NE(slurp(out).find("\nhexmap template; surface fnv1a64:0123456789abcdef\n"), std::string::npos);
+    EXPECT_EQ(hexmap::io::read_blocks(out).surface_checksum, b.surface_checksum);
+    b.surface_checksum.clear();
+    hexmap::io::write_blocks(out, b);
+    EXPECT_TRUE(hexmap::io::read_blocks(out).surface_checksum.empty());
+    EXPECT_NE(slurp(out).find("\nhexmap\nASCII"), std::string::npos);
 }
 
 TEST_F(IoTest, RealIaFemeshFullMesh)

@@ -1,6 +1,8 @@
 // The workflow layer: manifests, numbering hashes.
 #include <fstream>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "hexmap/core/errors.h"
@@ -18,7 +20,7 @@ protected:
     void SetUp() override
     {
         dir_ = fs::temp_directory_path() /
-               ("hexmap_manifest_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+               ("hexmap_manifest_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_);
     }

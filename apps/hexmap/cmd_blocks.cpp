@@ -98,6 +98,8 @@ int run_blocks(const BlocksArgs& a, const Console& con)
             "O-grid templates (slabs of five blocks) leave inverted elements on femurs: an O-grid of TLEM2 left 2-5 "
             "on each of six femurs, its own bone too; the voxel kind (the default) gave valid meshes on all of them");
     con(MessageKind::stage, "write");
+    // The template remembers its surface, so that `run` can tell when it is given another one.
+    blocks.surface_checksum = workflow::file_checksum(a.surface);
     io::write_blocks(a.output, blocks);
     if (!con.quiet) {
         std::printf("template      %zu blocks (%s), %lld elements from its seeds (before any pillow layer that meshing "

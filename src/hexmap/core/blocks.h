@@ -2,6 +2,7 @@
 /// \file blocks.h
 /// \brief A building-block structure (coarse conforming hex mesh) and a fine hex mesh.
 
+#include <string>
 #include <vector>
 
 #include "hexmap/core/hex.h"
@@ -15,6 +16,9 @@ struct BlockStructure {
     std::vector<Hex> blocks;  ///< #B blocks, VTK vertex order (hex.h)
     /// IA-FEMesh `Mesh_Seed`: node counts per block (#B entries), or empty when none is known.
     std::vector<Seed> seeds;
+    /// Of a template: the checksum of the bone surface it was made on (as written by
+    /// workflow::file_checksum, "fnv1a64:..."), or empty when unknown.
+    std::string surface_checksum;
 };
 
 /// An all-hexahedral finite-element mesh.

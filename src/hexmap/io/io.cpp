@@ -1,5 +1,7 @@
 #include "hexmap/io/io.h"
 
+#include <cctype>
+#include <cstring>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -320,11 +322,15 @@ std::string extension_of(const std::filesystem::path& path)
     return e;
 }
 
+const char* const template_title = "hexmap template; surface ";
+
 HexGrid grid_of(const BlockStructure& b)
 {
     HexGrid g;
     g.points = b.points;
     g.cells = b.blocks;
+    if (!b.surface_checksum.empty())
+        g.title = template_title + b.surface_checksum;
     if (!b.seeds.empty()) {
         CellArray a;
         a.name = "Mesh_Seed";
@@ -449,6 +455,11 @@ BlockStructure read_blocks(const std::filesystem::path& path)
     BlockStructure b;
     b.points = std::move(g.points);
     b.blocks = std::move(g.cells);
+    if (g.title.rfind(template_title, 0) == 0) {
+        b.surface_checksum = g.title.substr(std::strlen(template_title));
+        while (!b.surface_checksum.empty() && std::isspace(static_cast<unsigned char>(b.surface_checksum.back())))
+            b.surface_checksum.pop_back();
+    }
     for (const CellArray& a : g.cell_data) {
         if (a.name != "Mesh_Seed")
             continue;

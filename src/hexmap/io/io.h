@@ -48,6 +48,8 @@ struct HexGrid {
     std::vector<CellArray> cell_data;   ///< every cell-data array of the file
     /// Point-data arrays (one tuple per point): written, not read.
     std::vector<CellArray> point_data;
+    /// Legacy VTK: the title line (read and written; "hexmap" when empty). Not kept in .vtu.
+    std::string title;
 };
 
 /// Reads a hexahedral unstructured grid: `.vtk` (legacy, versions 2.0 to 5.1, ASCII or binary,
@@ -61,7 +63,8 @@ HexGrid read_hex_grid(const std::filesystem::path& path);
 HexGrid parse_legacy_hex_grid(std::string_view bytes, const std::string& name);
 
 /// Reads a building-block structure (read_hex_grid plus the `Mesh_Seed` array when present:
-/// 3 components per block, each an integer >= 2).
+/// 3 components per block, each an integer >= 2; and, from a legacy title written by
+/// write_blocks, BlockStructure::surface_checksum).
 /// \throw IoError as read_hex_grid, or if `Mesh_Seed` has the wrong shape or values.
 BlockStructure read_blocks(const std::filesystem::path& path);
 
@@ -71,7 +74,8 @@ BlockStructure read_blocks(const std::filesystem::path& path);
 /// \throw IoError on failure (no partial file is left) or for an unknown extension.
 void write_hex_grid(const std::filesystem::path& path, const HexGrid& grid);
 
-/// Writes a building-block structure with its `Mesh_Seed` (when `blocks.seeds` is not empty).
+/// Writes a building-block structure with its `Mesh_Seed` (when `blocks.seeds` is not empty) and,
+/// in a legacy file's title, its surface_checksum ("hexmap template; surface CHECKSUM").
 void write_blocks(const std::filesystem::path& path, const BlockStructure& blocks);
 
 /// True when write_hex_grid (and write_blocks) know the extension of `path`.

@@ -28,6 +28,7 @@ struct LegacyData {
     std::int64_t cell_data_count = -1;
     std::int64_t point_data_count = -1;
     std::vector<CellArray> cell_data;
+    std::string title;
 };
 
 std::string upper(std::string s)
@@ -140,7 +141,7 @@ private:
             c_.fail_plain("legacy VTK version " + std::to_string(version) + " is not supported (1.0 to 5.1 are)");
         if (c_.at_end())
             c_.fail_plain("truncated: no title line");
-        c_.line(); // title
+        d_.title = std::string(c_.line());
         const std::string mode = lower(c_.expect_token("ASCII or BINARY"));
         if (mode == "binary")
             binary_ = true;
@@ -554,6 +555,7 @@ HexGrid parse_legacy_grid(std::string_view bytes, const std::string& name)
         for (std::size_t k = 0; k < 8; ++k)
             g.cells[i][k] = static_cast<int>(d.cells.conn[8 * i + k]);
     g.cell_data = std::move(d.cell_data);
+    g.title = std::move(d.title);
     return g;
 }
 
@@ -623,7 +625,12 @@ void write_legacy_hex_grid_to(const std::filesystem::path& path, const HexGrid& 
                                    " (legacy VTK readers cannot read it; use .vtu)");
     std::string out;
     out.reserve(64 + grid.points.size() * 60 + grid.cells.size() * 80);
-    out += "# vtk DataFile Version 4.2\nhexmap\nASCII\nDATASET UNSTRUCTURED_GRID\n";
+    // The title is one line of at most 255 characters.
+    std::string title = grid.title.empty() ? std::string("hexmap") : grid.title.substr(0, 255);
+    for (char& ch : title)
+        if (ch == '\n' || ch == '\r')
+            ch = ' ';
+    out += "# vtk DataFile Version 4.2\n" + title + "\nASCII\nDATASET UNSTRUCTURED_GRID\n";
     out += "POINTS " + std::to_string(grid.points.size()) + " double\n";
     for (const Vec3& p : grid.points) {
         for (int k = 0; k < 3; ++k) {

@@ -295,7 +295,15 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
              {{"file", a.template_surface.string()}, {"checksum", file_checksum(a.template_surface)}}},
             {"target", {{"file", a.target.string()}, {"checksum", file_checksum(a.target)}}}};
         // A surface given for the template that is not its own sends registration astray and
-        // fails minutes later as "blocks inverted": say so now.
+        // fails minutes later as "blocks inverted": say so now. A template made by `blocks`
+        // records its surface's checksum; another file may still be the same surface saved
+        // again, so the blocks' distance to it decides.
+        const std::string surface_sum = rep["inputs"]["template_surface"]["checksum"];
+        if (!blocks.surface_checksum.empty() && blocks.surface_checksum != surface_sum)
+            report(progress, MessageKind::warning,
+                   a.template_surface.string() + " is not the file " + a.template_blocks.string() +
+                       " was made from (checksum " + surface_sum + ", the template records " +
+                       blocks.surface_checksum + ")");
         const TemplateSurfaceFit fit = template_surface_fit(blocks, tsurf);
         rep["template_surface"]["blocks_rms_distance_mm"] = fit.rms;
         if (fit.rms_fraction > max_template_surface_rms_fraction || fit.size_ratio > max_template_size_ratio ||
@@ -520,6 +528,7 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
     rep["exit_code"] = exit_code(out.status);
 
     report(progress, MessageKind::stage, "write");
+    r.map.blocks.surface_checksum.clear(); // the mapped blocks lie on the target, not on the template's surface
     io::write_blocks(stage_dir / "blocks.vtk", r.map.blocks);
     io::MeshWriteOptions wo;
     wo.fe.reduced_integration = a.reduced_integration;
