@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A cohort through workflow/Snakefile on a single-node Slurm cluster started here, and through
 # Snakemake on this machine, each checked against `hexmap batch` on the same manifest (the same
-# exit codes, mesh.vtu and mesh.inp byte for byte; tests/workflow_test.py, cohort `ci`: a right
+# exit codes, mesh.vtu and mesh.inp byte for byte; tests/snakemake_test.py, cohort `ci`: a right
 # phalanx, a left one mirrored, one bone the template cannot fit).
 #
 #   .ci/slurm_workflow.sh DIR_OF_BINARY      (DIR_OF_BINARY/hexmap; run as root, no systemd)
@@ -16,6 +16,7 @@ T0=$(date +%s.%N); ts() { printf '[%6.1fs] %s\n' "$(echo "$(date +%s.%N) - $T0" 
 die() { echo "FAIL: $*" >&2; exit 1; }
 
 [ $# = 1 ] || { echo "usage: $0 DIR_OF_BINARY" >&2; exit 2; }
+[ -d "$1" ] || die "$1: not a directory (the folder of the hexmap binary)"
 HEXMAP=$(cd "$1" && pwd)/hexmap
 [ -x "$HEXMAP" ] || die "$HEXMAP: not an executable"
 if [ ! -d ../shared/data/anatomy ]; then
@@ -89,7 +90,7 @@ ts "slurm up (slurmctld ${PIDS[1]}, slurmd ${PIDS[2]})"
 # ---- the cohort: hexmap batch, snakemake locally, snakemake --slurm ----------------
 # Per subject at most 1 GB and 10 min on Slurm (phalanges need about 200 MB and a few seconds).
 ts "workflow check start"
-tests/workflow_test.py --hexmap "$HEXMAP" --work "$W/cohort" --cohort ci --shared ../shared --slurm \
+tests/snakemake_test.py --hexmap "$HEXMAP" --work "$W/cohort" --cohort ci --shared ../shared --slurm \
   --slurm-args "--default-resources slurm_partition=debug --set-resources subject:mem_mb=1000 \
 subject:runtime=10 population:mem_mb=1000 population:runtime=10 --max-status-checks-per-second 1" \
   || rc=$?

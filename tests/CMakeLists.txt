@@ -40,7 +40,7 @@ gtest_discover_tests(hexmap_tests TEST_PREFIX "slow." TEST_FILTER "*Slow*"
 
 # The Snakemake workflow on two quick subjects against `hexmap batch` (byte-identical meshes);
 # skipped, saying so, when snakemake is not installed.
-add_test(NAME slow.workflow_snakemake
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/workflow_test.py --hexmap $<TARGET_FILE:hexmap_cli>
-          --work ${CMAKE_CURRENT_BINARY_DIR}/workflow_test --cohort quick)
-set_tests_properties(slow.workflow_snakemake PROPERTIES LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 1200)
+add_test(NAME slow.snakemake_workflow
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/snakemake_test.py --hexmap $<TARGET_FILE:hexmap_cli>
+          --work ${CMAKE_CURRENT_BINARY_DIR}/snakemake_test --cohort quick)
+set_tests_properties(slow.snakemake_workflow PROPERTIES LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 1200)

@@ -11,7 +11,7 @@ Cohorts (every bone against the bundled IA-FEMesh proximal phalanx template, a r
          marked `side=left` (batch mirrors it back with --template-side right)
   ci     the bundled right index proximal phalanx; a left bone: ../shared's OpenHands mean index
          proximal phalanx mirrored in x, `side=left`; and a bone the template cannot fit
-         (../shared's OpenSim C5 vertebra: the run stops with exit 5 and writes no mesh)
+         (../shared's ArtiSynth L1 vertebra: the run stops with exit 5 and writes no mesh)
 
 Exit 0 when everything agrees, 1 on any difference or failure, 77 when a required tool or data
 set is absent (said on stdout).
@@ -81,9 +81,11 @@ def tail(path, lines=40):
     return "\n".join(text[-lines:])
 
 
-def has_command(hexmap, name):
-    return subprocess.run([hexmap, name, "--help"], stdout=subprocess.DEVNULL,
-                          stderr=subprocess.DEVNULL).returncode == 0
+def commands(hexmap):
+    """The subcommands `hexmap --help` lists."""
+    out = subprocess.run([hexmap, "--help"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True).stdout
+    listing = out.split("Subcommands:", 1)[1] if "Subcommands:" in out else ""
+    return {line.split()[0] for line in listing.splitlines() if line.startswith("  ") and line.split()}
 
 
 def write_cohort(cohort, work, shared):
@@ -95,7 +97,7 @@ def write_cohort(cohort, work, shared):
         meshed, failing = {"right_index", "left_index"}, set()
     else:
         phalanx = shared / "data/anatomy/phalanx/openhands_index_mean_proximal.stl"
-        vertebra = shared / "data/anatomy/cervical_vertebra/opensim_neck_C5.stl"
+        vertebra = shared / "data/anatomy/vertebra/artisynth_vhm_L1.stl"
         for p in (phalanx, vertebra):
             if not p.exists():
                 print(f"{p} is not on this machine (../shared from the repository): skipped")
@@ -103,8 +105,8 @@ def write_cohort(cohort, work, shared):
         mirror_stl(phalanx, work / "left_openhands_index_proximal.stl")
         rows = [("right_index", str(right), "right"),
                 ("left_openhands", "left_openhands_index_proximal.stl", "left"),
-                ("nofit_c5", str(vertebra), "right")]
-        meshed, failing = {"right_index", "left_openhands"}, {"nofit_c5"}
+                ("nofit_l1", str(vertebra), "right")]
+        meshed, failing = {"right_index", "left_openhands"}, {"nofit_l1"}
     manifest = work / "manifest.csv"
     with open(manifest, "w") as f:
         f.write("# hexmap cohort: right template, a left subject mirrored by --template-side right\n")
@@ -177,34 +179,44 @@ def main():
     hexmap = str(Path(a.hexmap).resolve())
     work = Path(a.work).resolve()
     try:
-        if not has_command(hexmap, "batch"):
+        available = commands(hexmap)
+        if "batch" not in available:
             raise Failure(f"{hexmap}: has no `batch` command")
-        population = has_command(hexmap, "population")
+        population = "population" in available
         for d in ("batch", "local", "slurm", "sm-local", "sm-slurm"):
             shutil.rmtree(work / d, ignore_errors=True)
         work.mkdir(parents=True, exist_ok=True)
-        manifest, meshed, failing = write_cohort(a.cohort, work, Path(a.shared))
-        batch_options = "--template-side right " + a.run_options
+        manifest, meshed, failing = write_cohort(a.cohort, work, Path(a.shared).resolve())
         say(f"cohort {a.cohort}: {manifest}")
+        # Until `hexmap population` exists, batch and the workflow stop after the subjects.
+        if not population:
+            say(f"{hexmap} has no `population` command: batch runs with --no-population, the workflow up to "
+                "the subjects (target `subjects`)")
 
         # hexmap batch: the reference.
         t = time.monotonic()
+        log = work / "batch.log"
         rc = run([hexmap, "batch", manifest, "--template", TEMPLATE, "--template-surface", TEMPLATE_SURFACE,
-                  "-o", work / "batch", "-j", "2", *shlex.split(batch_options)], work / "batch.log", a.timeout)
+                  "-o", work / "batch", "-j", "2", "--template-side", "right", "--run-options", a.run_options,
+                  *([] if population else ["--no-population"])], log, a.timeout)
         say(f"hexmap batch: exit code {rc}, {time.monotonic() - t:.1f} s")
-        plan = json.loads((work / "batch" / "plan.json").read_text()) if (work / "batch" / "plan.json").exists() \
-            else None
+        # 0 all passed, 7 all valid with goals missed, 9 a subject failed.
+        expected = {9} if failing else {0, 7}
+        if rc not in expected:
+            raise Failure(f"hexmap batch: exit code {rc}, expected {sorted(expected)}:\n{tail(log)}")
+        plan = json.loads((work / "batch" / "plan.json").read_text())
         subjects = sorted(meshed | failing)
-        if plan is not None and sorted(s["subject"] for s in plan["subjects"]) != subjects:
+        if sorted(s["subject"] for s in plan["subjects"]) != subjects:
             raise Failure(f"{work / 'batch' / 'plan.json'}: subjects {[s['subject'] for s in plan['subjects']]}, "
                           f"expected {subjects}")
+        mirrored = sorted(s["subject"] for s in plan["subjects"] if s["mirror"])
+        if mirrored != sorted(s for s in subjects if s.startswith("left_")):
+            raise Failure(f"{work / 'batch' / 'plan.json'}: mirrored subjects {mirrored}, expected the left ones")
 
         config = ["--config", f"manifest={manifest}", f"template={TEMPLATE}",
-                  f"template_surface={TEMPLATE_SURFACE}", f"hexmap={hexmap}", f"batch_options={batch_options}"]
-        # Until `hexmap population` exists the workflow stops after the subjects.
-        until = [] if population else ["--until", "subject"]
-        if not population:
-            say(f"{hexmap} has no `population` command: the workflow is run up to the subjects (--until subject)")
+                  f"template_surface={TEMPLATE_SURFACE}", f"hexmap={hexmap}", f"batch_options={a.run_options}",
+                  "template_side=right"]
+        until = [] if population else ["subjects"]
         runs = [("local", [snakemake, "-s", SNAKEFILE, "-d", work / "sm-local", "-j", "2"])]
         if a.slurm:
             runs.append(("slurm", [snakemake, "--slurm", "-s", SNAKEFILE, "-d", work / "sm-slurm", "-j", "3",
