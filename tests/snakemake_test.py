@@ -89,12 +89,13 @@ def commands(hexmap):
 
 
 def write_cohort(cohort, work, shared):
-    """Writes work/manifest.csv; returns it and the subjects expected to be meshed and to fail."""
+    """Writes work/manifest.csv; returns it, the subjects expected to be meshed, and those expected to
+    fail with their exit codes."""
     right = EXAMPLE / "opensim_mobl_r_index_proximal.stl"
     if cohort == "quick":
         mirror_stl(right, work / "left_index_proximal.stl")
         rows = [("right_index", str(right), "right"), ("left_index", "left_index_proximal.stl", "left")]
-        meshed, failing = {"right_index", "left_index"}, set()
+        meshed, failing = {"right_index", "left_index"}, {}
     else:
         phalanx = shared / "data/anatomy/phalanx/openhands_index_mean_proximal.stl"
         vertebra = shared / "data/anatomy/vertebra/artisynth_vhm_L1.stl"
@@ -106,7 +107,7 @@ def write_cohort(cohort, work, shared):
         rows = [("right_index", str(right), "right"),
                 ("left_openhands", "left_openhands_index_proximal.stl", "left"),
                 ("nofit_l1", str(vertebra), "right")]
-        meshed, failing = {"right_index", "left_openhands"}, {"nofit_l1"}
+        meshed, failing = {"right_index", "left_openhands"}, {"nofit_l1": 5}
     manifest = work / "manifest.csv"
     with open(manifest, "w") as f:
         f.write("# hexmap cohort: right template, a left subject mirrored by --template-side right\n")
@@ -137,8 +138,8 @@ def compare(reference, other, subjects, meshed, failing):
             raise Failure(f"{s}: exit code {ca} in {a}, {cb} in {b}")
         if s in meshed and ca not in (0, 7):
             raise Failure(f"{s}: exit code {ca}, expected a mesh (0 or 7); see {a / 'run.log'}")
-        if s in failing and (ca in (0, 1, 7) or ca >= 126):
-            raise Failure(f"{s}: exit code {ca}, expected the run to fail cleanly (2-6); see {a / 'run.log'}")
+        if s in failing and ca != failing[s]:
+            raise Failure(f"{s}: exit code {ca}, expected {failing[s]}; see {a / 'run.log'}")
         for f in ("mesh.vtu", "mesh.inp"):
             fa, fb = a / f, b / f
             if s in failing:
@@ -205,7 +206,7 @@ def main():
         if rc not in expected:
             raise Failure(f"hexmap batch: exit code {rc}, expected {sorted(expected)}:\n{tail(log)}")
         plan = json.loads((work / "batch" / "plan.json").read_text())
-        subjects = sorted(meshed | failing)
+        subjects = sorted(meshed | set(failing))
         if sorted(s["subject"] for s in plan["subjects"]) != subjects:
             raise Failure(f"{work / 'batch' / 'plan.json'}: subjects {[s['subject'] for s in plan['subjects']]}, "
                           f"expected {subjects}")
@@ -216,7 +217,7 @@ def main():
         config = ["--config", f"manifest={manifest}", f"template={TEMPLATE}",
                   f"template_surface={TEMPLATE_SURFACE}", f"hexmap={hexmap}", f"batch_options={a.run_options}",
                   "template_side=right"]
-        until = [] if population else ["subjects"]
+        targets = [] if population else ["subjects"]
         runs = [("local", [snakemake, "-s", SNAKEFILE, "-d", work / "sm-local", "-j", "2"])]
         if a.slurm:
             runs.append(("slurm", [snakemake, "--slurm", "-s", SNAKEFILE, "-d", work / "sm-slurm", "-j", "3",
@@ -225,7 +226,7 @@ def main():
         for name, cmd in runs:
             t = time.monotonic()
             log = work / f"snakemake-{name}.log"
-            rc = run([*cmd, *until, *config, f"outdir={work / name}"], log, a.timeout)
+            rc = run([*cmd, *targets, *config, f"outdir={work / name}"], log, a.timeout)
             if rc != 0:
                 raise Failure(f"snakemake ({name}) exit code {rc}:\n{tail(log)}")
             say(f"snakemake ({name}): {time.monotonic() - t:.1f} s")
@@ -238,9 +239,10 @@ def main():
             files += n
             say(f"snakemake ({name}) and hexmap batch: the same exit codes, {n} mesh files byte-identical")
             if population:
-                for f in ("population.csv", "population.md"):
-                    if not (work / name / f).exists():
-                        raise Failure(f"{work / name / f}: missing")
+                for d in ("batch", name):
+                    for f in ("population.csv", "population.md"):
+                        if not (work / d / f).exists():
+                            raise Failure(f"{work / d / f}: missing")
         if files == 0:
             raise Failure("no mesh was compared")
     except Failure as e:
