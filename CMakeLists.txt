@@ -71,6 +71,8 @@ add_library(hexmap
   src/hexmap/algorithms/quality/fidelity.cpp
   src/hexmap/algorithms/quality/correspondence.cpp
   src/hexmap/algorithms/quality/surface_check.cpp
+  src/hexmap/algorithms/quality/connectivity_hash.cpp
+  src/hexmap/algorithms/population/shape_model.cpp
   src/hexmap/algorithms/pipeline.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)

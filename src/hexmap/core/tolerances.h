@@ -15,5 +15,8 @@ inline constexpr double icp_negligible_residual = 1e-9;
 inline constexpr double inverted_scaled_jacobian = 0.0;
 /// Offset beyond the surface, as a fraction of the diagonal, that enclosed faces are pushed to.
 inline constexpr double enclose_margin = 0.01;
+/// A shape mode whose standard deviation per point (RMS over the points) is below this fraction
+/// of the mean shape's RMS size carries no direction (numerical noise of aligned equal shapes).
+inline constexpr double negligible_shape_mode = 1e-9;
 
 } // namespace hexmap::tolerance
