@@ -46,6 +46,7 @@ add_library(hexmap
   src/hexmap/io/read_abaqus.cpp
   src/hexmap/io/read_febio.cpp
   src/hexmap/io/read_gmsh.cpp
+  src/hexmap/io/npy.cpp
   # algorithms: one per file, a folder per stage of the pipeline
   src/hexmap/algorithms/spatial.cpp
   src/hexmap/algorithms/registration/registration.cpp
