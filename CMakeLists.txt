@@ -75,6 +75,10 @@ add_library(hexmap
   src/hexmap/algorithms/quality/connectivity_hash.cpp
   src/hexmap/algorithms/population/shape_model.cpp
   src/hexmap/algorithms/pipeline.cpp
+  # render: text charts (SVG) need no rendering library; the VTK pictures are hexmap_render's
+  src/hexmap/render/svg_chart.cpp
+  # workflow: outputs over many runs
+  src/hexmap/workflow/population.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)
 target_compile_features(hexmap PUBLIC cxx_std_20)
@@ -83,7 +87,7 @@ target_include_directories(hexmap PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 target_link_libraries(hexmap
   PUBLIC Eigen3::Eigen
-  PRIVATE nanoflann::nanoflann TBB::tbb
+  PRIVATE nanoflann::nanoflann TBB::tbb nlohmann_json::nlohmann_json
           VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy)
 hexmap_set_warnings(hexmap)
 configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hexmap/version.h @ONLY)

@@ -775,6 +775,14 @@ TEST_F(IoTest, VtkReadsWhatHexmapWrites)
     }
     // hexmap reads its own legacy file back (point data and all).
     EXPECT_EQ(hexmap::io::read_hex_grid(legacy).points.size(), 12u);
+    // and the point data of its .vtu.
+    const HexGrid back = hexmap::io::read_hex_grid(xml);
+    ASSERT_EQ(back.point_data.size(), 2u);
+    EXPECT_EQ(back.point_data[0].name, "distance");
+    EXPECT_EQ(back.point_data[0].values, along.values);
+    EXPECT_EQ(back.point_data[1].name, "offset");
+    EXPECT_EQ(back.point_data[1].components, 3);
+    EXPECT_EQ(back.point_data[1].values, offset.values);
 }
 
 TEST_F(IoTest, WritersRejectBadInputAndLeaveNoFile)

@@ -46,7 +46,7 @@ struct HexGrid {
     std::vector<Vec3> points;
     std::vector<Hex> cells;             ///< VTK vertex order
     std::vector<CellArray> cell_data;   ///< every cell-data array of the file
-    /// Point-data arrays (one tuple per point): written, not read.
+    /// Point-data arrays (one tuple per point): written to both formats, read from `.vtu` only.
     std::vector<CellArray> point_data;
 };
 

@@ -236,6 +236,25 @@ HexGrid read_vtu(const std::filesystem::path& path)
                 out.values[k++] = arr->GetComponent(t, comp);
         g.cell_data.push_back(std::move(out));
     }
+    vtkPointData* pd = ug->GetPointData();
+    const vtkIdType np = static_cast<vtkIdType>(g.points.size());
+    for (int a = 0; pd && a < pd->GetNumberOfArrays(); ++a) {
+        vtkDataArray* arr = pd->GetArray(a);
+        if (!arr)
+            continue;
+        if (arr->GetNumberOfTuples() != np)
+            fail(name, "point array " + shown(arr->GetName() ? arr->GetName() : "") + " has " +
+                           std::to_string(arr->GetNumberOfTuples()) + " tuples for " + std::to_string(np) + " points");
+        CellArray out;
+        out.name = arr->GetName() ? arr->GetName() : "";
+        out.components = arr->GetNumberOfComponents();
+        out.values.resize(static_cast<std::size_t>(np) * static_cast<std::size_t>(out.components));
+        std::size_t k = 0;
+        for (vtkIdType t = 0; t < np; ++t)
+            for (int comp = 0; comp < out.components; ++comp)
+                out.values[k++] = arr->GetComponent(t, comp);
+        g.point_data.push_back(std::move(out));
+    }
     return g;
 }
 
