@@ -111,7 +111,8 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_mesh.cpp
   apps/hexmap/cmd_blocks.cpp
   apps/hexmap/cmd_run.cpp
-  apps/hexmap/cmd_correspondence.cpp)
+  apps/hexmap/cmd_correspondence.cpp
+  apps/hexmap/cmd_population.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap hexmap::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_cli)

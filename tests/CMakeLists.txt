@@ -25,6 +25,7 @@ add_executable(hexmap_tests
   connectivity_hash_test.cpp
   npy_test.cpp
   svg_chart_test.cpp
+  population_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
 #include "hexmap/io/io.h"
+#include "hexmap/render/figures.h"
 
 namespace hexmap::cli {
 
@@ -83,6 +85,38 @@ void check_registration(const RegistrationResult& reg, double target_diagonal, c
         con(MessageKind::warning, "poor registration: residual " + std::to_string(rms) + " mm is " +
                                       std::to_string(100 * rms / target_diagonal) +
                                       "% of the target's size; is the template for this kind of bone?");
+}
+
+namespace {
+
+std::string quoted_for_shell(const std::string& s)
+{
+    std::string q = "'";
+    for (char c : s)
+        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+} // namespace
+
+bool render_pictures(const std::function<void()>& here, const std::vector<std::string>& args, const Console& con)
+{
+    if (render::display_available()) {
+        here();
+        return true;
+    }
+    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) {
+        con(MessageKind::warning, "no display and no xvfb-run: pictures skipped (install xvfb or use --no-figures)");
+        return false;
+    }
+    std::string cmd = "xvfb-run -a " + quoted_for_shell(fs::read_symlink("/proc/self/exe").string()) + " -q";
+    for (const std::string& a : args)
+        cmd += " " + quoted_for_shell(a);
+    for (int attempt = 0; attempt < 3; ++attempt)
+        if (std::system(cmd.c_str()) == 0)
+            return true;
+    con(MessageKind::warning, "the pictures could not be rendered (xvfb-run failed)");
+    return false;
 }
 
 void write_json(const fs::path& p, const json& j)

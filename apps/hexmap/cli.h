@@ -63,6 +63,7 @@ void add_quality_command(CLI::App& app, const Console& con, std::vector<Command>
 void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_correspondence_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_population_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()
@@ -113,6 +114,13 @@ std::string format_mm(double v);
 RegistrationMode registration_mode(const std::string& name);
 /// Refuses a registration whose scale says the units differ, warns about a poor fit.
 void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con);
+/// \brief Draws pictures, which need an X display: where there is one, by calling `here`; where
+/// there is none, by running this program again as `xvfb-run -a hexmap -q ARGS...` (a command
+/// that draws them from files), up to three times, since `xvfb-run -a` can lose the race for a
+/// display number to another one starting at the same moment. Without either, or when xvfb-run
+/// keeps failing, warns that the pictures are skipped.
+/// \return whether the pictures were drawn. Exceptions of `here` pass on.
+bool render_pictures(const std::function<void()>& here, const std::vector<std::string>& args, const Console& con);
 /// Writes JSON through a temporary file.
 void write_json(const fs::path& p, const json& j);
 /// Reads and checks a surface; warnings go to the console; figures into `report` if given.

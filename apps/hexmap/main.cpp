@@ -21,6 +21,7 @@ int main(int argc, char** argv)
     add_blocks_command(app, con, commands);
     add_run_command(app, con, commands);
     add_correspondence_command(app, con, commands);
+    add_population_command(app, con, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -25,6 +25,7 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkScalarBarActor.h>
+#include <vtkSmartPointer.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
 #include <vtkUnsignedCharArray.h>
@@ -356,6 +357,79 @@ void render_histograms(const std::filesystem::path& png, const std::vector<std::
         label(names[k], x0 + 30, y1 - 30 - 28.0 * static_cast<double>(k), 22, colours[k % 3]);
     label("scaled Jacobian histogram", (x0 + x1) / 2 - 130, options.height - 40.0, 24, black);
     auto w = window_for(ren, options);
+    write_png(png, w);
+}
+
+void render_shape_mode(const std::filesystem::path& png, const HexMesh& mesh, const std::vector<Vec3>& displacement,
+                       const std::string& name, double factor, const FigureOptions& options)
+{
+    if (displacement.size() != mesh.points.size())
+        throw InvalidInput("render_shape_mode: one displacement per node is needed");
+    double largest = 0;
+    for (const Vec3& d : displacement)
+        largest = std::max(largest, factor * d.norm());
+    const double top = std::max(largest, 1e-9);
+    vtkNew<vtkLookupTable> lut;
+    lut->SetTableRange(0, top);
+    lut->SetHueRange(0.66, 0.0); // blue (still) to red (moving most)
+    lut->Build();
+    const double signs[3] = {-1, 0, 1};
+    char sd[32];
+    std::snprintf(sd, sizeof sd, "%g", factor);
+    const std::string labels[3] = {"mean - " + std::string(sd) + " sd", "mean", "mean + " + std::string(sd) + " sd"};
+    double bounds[6] = {1e300, -1e300, 1e300, -1e300, 1e300, -1e300};
+    std::vector<vtkSmartPointer<vtkRenderer>> renderers;
+    for (int k = 0; k < 3; ++k) {
+        std::vector<Vec3> pts(mesh.points.size());
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+            pts[i] = mesh.points[i] + signs[k] * factor * displacement[i];
+            for (int c = 0; c < 3; ++c) {
+                bounds[2 * c] = std::min(bounds[2 * c], pts[i][c]);
+                bounds[2 * c + 1] = std::max(bounds[2 * c + 1], pts[i][c]);
+            }
+        }
+        auto grid = to_grid(pts, mesh.elements);
+        vtkNew<vtkDoubleArray> mag;
+        mag->SetName("displacement_mm");
+        for (const Vec3& d : displacement)
+            mag->InsertNextValue(factor * d.norm());
+        grid->GetPointData()->SetScalars(mag);
+        vtkNew<vtkDataSetSurfaceFilter> faces;
+        faces->SetInputData(grid);
+        vtkNew<vtkPolyDataMapper> m;
+        m->SetInputConnection(faces->GetOutputPort());
+        m->SetScalarModeToUsePointData();
+        m->SetLookupTable(lut);
+        m->SetScalarRange(0, top);
+        vtkNew<vtkActor> a;
+        a->SetMapper(m);
+        auto ren = vtkSmartPointer<vtkRenderer>::New();
+        ren->SetBackground(1, 1, 1);
+        ren->SetViewport(k / 3.0, 0, (k + 1) / 3.0, 1);
+        ren->AddActor(a);
+        title(ren, k == 0 ? name + ": " + labels[k] : labels[k]);
+        renderers.push_back(ren);
+    }
+    // One camera for the three, framing all of them.
+    renderers[1]->ResetCamera(bounds);
+    renderers[1]->GetActiveCamera()->Elevation(20);
+    renderers[1]->GetActiveCamera()->Azimuth(30);
+    renderers[1]->ResetCamera(bounds);
+    renderers[0]->SetActiveCamera(renderers[1]->GetActiveCamera());
+    renderers[2]->SetActiveCamera(renderers[1]->GetActiveCamera());
+    vtkNew<vtkScalarBarActor> bar;
+    bar->SetLookupTable(lut);
+    bar->SetTitle("mm moved");
+    bar->SetNumberOfLabels(5);
+    bar->GetTitleTextProperty()->SetColor(0.1, 0.1, 0.1);
+    bar->GetLabelTextProperty()->SetColor(0.1, 0.1, 0.1);
+    bar->SetPosition(0.8, 0.1);
+    bar->SetWidth(0.18);
+    bar->SetHeight(0.75);
+    renderers[2]->AddActor2D(bar);
+    auto w = window_for(renderers[1], options);
+    w->AddRenderer(renderers[0]);
+    w->AddRenderer(renderers[2]);
     write_png(png, w);
 }
 

@@ -41,4 +41,13 @@ void render_surface_distance(const std::filesystem::path& png, const TriangleSur
 void render_histograms(const std::filesystem::path& png, const std::vector<std::string>& names,
                        const std::vector<std::vector<std::size_t>>& histograms, const FigureOptions& options = {});
 
+/// \brief A shape mode: the mesh's boundary three times side by side, at `mesh.points` minus
+/// `factor` times `displacement`, at `mesh.points`, and plus it, all coloured by the length of the
+/// displacement shown (factor times `displacement`, mm), in one view so that sizes compare.
+/// \param displacement one vector per node, mm (one standard deviation of the mode, say).
+/// \param name what is shown ("PC1"); \param factor how many times the displacement (2: 2 sd).
+/// \throw InvalidInput when `displacement` has not one vector per node; IoError as above.
+void render_shape_mode(const std::filesystem::path& png, const HexMesh& mesh, const std::vector<Vec3>& displacement,
+                       const std::string& name, double factor = 2.0, const FigureOptions& options = {1800, 700});
+
 } // namespace hexmap::render
