@@ -46,6 +46,7 @@ add_library(hexmap
   src/hexmap/io/read_abaqus.cpp
   src/hexmap/io/read_febio.cpp
   src/hexmap/io/read_gmsh.cpp
+  src/hexmap/io/npy.cpp
   # algorithms: one per file, a folder per stage of the pipeline
   src/hexmap/algorithms/spatial.cpp
   src/hexmap/algorithms/registration/registration.cpp
@@ -71,7 +72,11 @@ add_library(hexmap
   src/hexmap/algorithms/quality/fidelity.cpp
   src/hexmap/algorithms/quality/correspondence.cpp
   src/hexmap/algorithms/quality/surface_check.cpp
+  src/hexmap/algorithms/quality/connectivity_hash.cpp
+  src/hexmap/algorithms/population/shape_model.cpp
   src/hexmap/algorithms/pipeline.cpp
+  # render: text charts (SVG) need no rendering library; the VTK pictures are hexmap_render's
+  src/hexmap/render/svg_chart.cpp
 )
 add_library(hexmap::hexmap ALIAS hexmap)
 target_compile_features(hexmap PUBLIC cxx_std_20)
@@ -101,7 +106,8 @@ add_library(hexmap_workflow
   src/hexmap/workflow/report.cpp
   src/hexmap/workflow/run_subject.cpp
   src/hexmap/workflow/manifest.cpp
-  src/hexmap/workflow/batch.cpp)
+  src/hexmap/workflow/batch.cpp
+  src/hexmap/workflow/population.cpp)
 add_library(hexmap::workflow ALIAS hexmap_workflow)
 target_link_libraries(hexmap_workflow PUBLIC hexmap::hexmap nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_workflow)
@@ -115,7 +121,8 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_blocks.cpp
   apps/hexmap/cmd_run.cpp
   apps/hexmap/cmd_correspondence.cpp
-  apps/hexmap/cmd_batch.cpp)
+  apps/hexmap/cmd_batch.cpp
+  apps/hexmap/cmd_population.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::workflow hexmap::render CLI11::CLI11)
 hexmap_set_warnings(hexmap_cli)

@@ -23,6 +23,11 @@ add_executable(hexmap_tests
   untangle_test.cpp
   workflow_test.cpp
   batch_test.cpp
+  shape_model_test.cpp
+  connectivity_hash_test.cpp
+  npy_test.cpp
+  svg_chart_test.cpp
+  population_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap hexmap::workflow GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)

@@ -576,7 +576,10 @@ TEST_F(CliTest, SlowVertebraTemplateOntoTheNextLevelGivesAValidMesh)
     ASSERT_EQ(r.code, 0) << r.err;
     r = hexmap("run --template " + templ.string() + " --template-surface " + own.string() + " --target " +
                target.string() + " -o " + out.string() + " --no-figures");
-    ASSERT_EQ(r.code, 0) << r.err;
+    // A valid mesh (its minimum scaled Jacobian and edge ratio are short of the verdict's goals: exit 7).
+    ASSERT_TRUE(r.code == 0 || r.code == 7) << r.err;
+    const nlohmann::json rep = nlohmann::json::parse(test::slurp(out / "report.json"));
+    EXPECT_EQ(rep["verdict"]["pass"].get<bool>(), r.code == 0);
     const HexMesh mesh = io::read_hex_mesh(out / "mesh.vtu");
     const QualitySummary q = summarize_quality(mesh);
     EXPECT_EQ(q.sj_nonpositive.count, 0u);

@@ -1,4 +1,4 @@
-// The workflow layer: manifests, numbering hashes.
+// The workflow layer: manifests.
 #include <fstream>
 
 #include <unistd.h>
@@ -7,7 +7,6 @@
 
 #include "hexmap/core/errors.h"
 #include "hexmap/workflow/manifest.h"
-#include "hexmap/workflow/report.h"
 
 namespace hexmap {
 namespace {
@@ -97,40 +96,6 @@ TEST_F(ManifestTest, BadManifestsNameTheFileLineAndProblem)
         }
     }
     EXPECT_THROW(read_manifest(dir_ / "absent.csv"), IoError);
-}
-
-HexMesh two_hexes()
-{
-    HexMesh m;
-    for (int k = 0; k < 3; ++k)
-        for (int j = 0; j < 2; ++j)
-            for (int i = 0; i < 2; ++i)
-                m.points.emplace_back(i, j, k);
-    m.elements = {Hex{0, 1, 3, 2, 4, 5, 7, 6}, Hex{4, 5, 7, 6, 8, 9, 11, 10}};
-    return m;
-}
-
-TEST(ConnectivityHash, EqualForTheSameNumberingWhateverTheCoordinates)
-{
-    HexMesh a = two_hexes(), b = two_hexes();
-    for (Vec3& p : b.points)
-        p *= 2.5;
-    EXPECT_EQ(workflow::connectivity_hash(a), workflow::connectivity_hash(b));
-    EXPECT_EQ(workflow::connectivity_hash(a).rfind("fnv1a64:", 0), 0u);
-}
-
-TEST(ConnectivityHash, DiffersWhenTheNumberingDoes)
-{
-    const std::string h = workflow::connectivity_hash(two_hexes());
-    HexMesh swapped_elements = two_hexes();
-    std::swap(swapped_elements.elements[0], swapped_elements.elements[1]);
-    HexMesh swapped_nodes = two_hexes();
-    std::swap(swapped_nodes.elements[0][1], swapped_nodes.elements[0][2]);
-    HexMesh extra_node = two_hexes();
-    extra_node.points.emplace_back(5, 5, 5);
-    EXPECT_NE(workflow::connectivity_hash(swapped_elements), h);
-    EXPECT_NE(workflow::connectivity_hash(swapped_nodes), h);
-    EXPECT_NE(workflow::connectivity_hash(extra_node), h);
 }
 
 } // namespace

@@ -66,6 +66,7 @@ void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_correspondence_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_population_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()
@@ -114,6 +115,13 @@ std::string see_report(const fs::path& report);
 RegistrationMode registration_mode(const std::string& name);
 /// Refuses a registration whose scale says the units differ, warns about a poor fit.
 void check_registration(const RegistrationResult& reg, double target_diagonal, const Console& con);
+/// \brief Draws pictures, which need an X display: where there is one, by calling `here`; where
+/// there is none, by running this program again as `xvfb-run -a hexmap -q ARGS...` (a command
+/// that draws them from files), up to three times, since `xvfb-run -a` can lose the race for a
+/// display number to another one starting at the same moment. Without either, or when xvfb-run
+/// keeps failing, warns that the pictures are skipped.
+/// \return whether the pictures were drawn. Exceptions of `here` pass on.
+bool render_pictures(const std::function<void()>& here, const std::vector<std::string>& args, const Console& con);
 /// Reads and checks a surface (workflow::load_surface); warnings go to the console.
 TriangleSurface load_surface(const fs::path& p, const Console& con, json* report);
 /// Reads and checks blocks (workflow::load_blocks); seeds computed from `element_size` when absent.

@@ -27,14 +27,6 @@ namespace hexmap::cli {
 
 namespace {
 
-std::string shell_quote(const std::string& s)
-{
-    std::string q = "'";
-    for (char c : s)
-        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
-
 struct FiguresArgs {
     fs::path target, blocks, mesh, report, output;
 };
@@ -93,31 +85,13 @@ struct RunArgs {
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
 };
 
-/// Draws a run's pictures: here when there is a display, else by this tool's `figures` command
-/// under xvfb-run. False (with a warning) when it could not.
 bool draw_figures(const workflow::FigureFiles& f, const Console& con)
 {
     const FiguresArgs fa{f.target, f.blocks, f.mesh, f.report, f.output_dir};
-    if (render::display_available()) {
-        run_figures(fa, con);
-        return true;
-    }
-    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) {
-        con(MessageKind::warning, "no display and no xvfb-run: figures skipped (install xvfb or use --no-figures)");
-        return false;
-    }
-    const std::string self = fs::read_symlink("/proc/self/exe").string();
-    const std::string cmd = "xvfb-run -a " + shell_quote(self) + " -q figures --target " +
-                            shell_quote(fa.target.string()) + " --blocks " + shell_quote(fa.blocks.string()) +
-                            " --mesh " + shell_quote(fa.mesh.string()) + " --report " +
-                            shell_quote(fa.report.string()) + " -o " + shell_quote(fa.output.string());
-    // xvfb-run -a can lose a race for a display number with another one starting at the same
-    // moment; a second or third try then gets a free one.
-    for (int attempt = 0; attempt < 3; ++attempt)
-        if (std::system(cmd.c_str()) == 0)
-            return true;
-    con(MessageKind::warning, "the figures could not be rendered (xvfb-run failed)");
-    return false;
+    return render_pictures([&] { run_figures(fa, con); },
+                           {"figures", "--target", fa.target.string(), "--blocks", fa.blocks.string(), "--mesh",
+                            fa.mesh.string(), "--report", fa.report.string(), "-o", fa.output.string()},
+                           con);
 }
 
 int run_run(const RunArgs& a, const Console& con)

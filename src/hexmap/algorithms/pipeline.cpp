@@ -102,7 +102,7 @@ PipelineResult run_pipeline(const BlockStructure& blocks, const TriangleSurface*
                "carried placement needs the template's surface and registration: meshing the mapped blocks instead");
     if (options.placement == NodePlacement::carried && template_surface && options.map.register_first) {
         // The template with the same seeds (and layer), on its own bone, carried onto this one.
-        BlockStructure tb{blocks.points, blocks.blocks, seeds};
+        BlockStructure tb{blocks.points, blocks.blocks, seeds, {}};
         const SurfaceIndex own(*template_surface);
         bool usable = true;
         if (r.pillowed) {

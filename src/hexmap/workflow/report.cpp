@@ -17,20 +17,13 @@ namespace hexmap::workflow {
 
 namespace {
 
-// FNV-1a, 64 bit: enough to tell whether a file or a numbering changed.
+// FNV-1a, 64 bit: enough to tell whether a file changed.
 struct Fnv1a {
     unsigned long long h = 1469598103934665603ull;
     void add(const unsigned char* p, std::size_t n)
     {
         for (std::size_t i = 0; i < n; ++i)
             h = (h ^ p[i]) * 1099511628211ull;
-    }
-    void add_int(long long v)
-    {
-        unsigned char b[8];
-        for (int k = 0; k < 8; ++k)
-            b[k] = static_cast<unsigned char>((static_cast<unsigned long long>(v) >> (8 * k)) & 0xffu);
-        add(b, 8);
     }
     [[nodiscard]] std::string str() const
     {
@@ -107,17 +100,6 @@ std::string file_checksum(const fs::path& p)
         in.read(buf, sizeof buf);
         h.add(reinterpret_cast<const unsigned char*>(buf), static_cast<std::size_t>(in.gcount()));
     }
-    return h.str();
-}
-
-std::string connectivity_hash(const HexMesh& mesh)
-{
-    Fnv1a h;
-    h.add_int(static_cast<long long>(mesh.points.size()));
-    h.add_int(static_cast<long long>(mesh.elements.size()));
-    for (const Hex& e : mesh.elements)
-        for (int v : e)
-            h.add_int(v);
     return h.str();
 }
 

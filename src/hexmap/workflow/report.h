@@ -35,10 +35,6 @@ BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size,
 /// \throw IoError when the file cannot be read.
 std::string file_checksum(const fs::path& p);
 
-/// The numbering of a mesh as one string ("fnv1a64:" and 16 hex digits) over its node count and
-/// each element's node ids in order: equal strings, same numbering.
-std::string connectivity_hash(const HexMesh& mesh);
-
 /// Writes JSON (indented) through a temporary file. \throw IoError.
 void write_json(const fs::path& p, const json& j);
 /// Reads a JSON file. \throw IoError naming the file when it cannot be read or parsed.

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/quality/connectivity_hash.h"
 #include "hexmap/algorithms/registration/mirror.h"
 #include "hexmap/algorithms/registration/registration.h"
 #include "hexmap/algorithms/spatial.h"

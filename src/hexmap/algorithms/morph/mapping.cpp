@@ -183,7 +183,7 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
     }
 
     clock.start("fit");
-    BlockStructure moved{std::move(pts), blocks.blocks, {}};
+    BlockStructure moved{std::move(pts), blocks.blocks, {}, {}};
     FitOptions fo;
     fo.displacement = options.displacement;
     fo.repair = options.repair;
