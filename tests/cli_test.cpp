@@ -160,6 +160,69 @@ TEST_F(CliTest, QualityReadsEveryWrittenFormatAlike)
     EXPECT_NE(r.err.find("tet.inp: line 3: element type 'C3D4' is not an 8-node hexahedron"), std::string::npos) << r.err;
 }
 
+// `quality` names each column by the trailing path parts that tell its file from the others
+// (two files called mesh.vtu in folders A and B), numbers a file given twice, and names the
+// entries of its JSON alike.
+TEST_F(CliTest, QualityColumnsTellFilesOfOneNameApart)
+{
+    for (const char* d : {"A", "B", "C/x", "a_rather_long_folder_name/x"})
+        fs::create_directories(dir_ / d);
+    auto write_grid = [&](const fs::path& p, int nx) {
+        const BlockStructure b = test::make_box_blocks(nx, 1, 1, Vec3::Zero(), Vec3(nx, 1, 1));
+        io::write_hex_mesh(p, HexMesh{b.points, b.blocks, {}});
+        return p.string();
+    };
+    const std::string a = write_grid(dir_ / "A" / "mesh.vtu", 1), b = write_grid(dir_ / "B" / "mesh.vtu", 2),
+                      c = write_grid(dir_ / "C" / "x" / "mesh.vtu", 3), d = write_grid(dir_ / "a_rather_long_folder_name" / "x" / "mesh.vtu", 4),
+                      single = write_grid(dir_ / "single.vtu", 5);
+    auto header = [](const std::string& out) {
+        std::istringstream line(out.substr(0, out.find('\n')));
+        std::vector<std::string> words;
+        for (std::string w; line >> w;)
+            words.push_back(w);
+        return words;
+    };
+    using Names = std::vector<std::string>;
+    Outcome r = hexmap("quality " + a + " " + b);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(header(r.out), (Names{"A/mesh.vtu", "B/mesh.vtu"})) << r.out;
+    r = hexmap("quality " + a + " " + b + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    nlohmann::json j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j.size(), 2u) << r.out;
+    EXPECT_EQ(j[0]["name"], "A/mesh.vtu");
+    EXPECT_EQ(j[1]["name"], "B/mesh.vtu");
+    EXPECT_EQ(j[0]["file"], a);
+    EXPECT_EQ(j[1]["quality"]["elements"].get<int>(), 2);
+
+    // Each file gets as many parts as it needs: both x folders are called x.
+    r = hexmap("quality " + single + " " + a + " " + c + " " + d);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(header(r.out), (Names{"single.vtu", "A/mesh.vtu", "C/x/mesh.vtu", "a_rather_long_folder_name/x/mesh.vtu"})) << r.out;
+    // Every column lines up under its name, however long.
+    std::istringstream lines(r.out);
+    std::string first, elements;
+    std::getline(lines, first);
+    std::getline(lines, elements);
+    EXPECT_EQ(elements.size(), first.size()) << r.out;
+    EXPECT_EQ(elements.substr(elements.size() - 2), " 4") << r.out;
+
+    // The same file twice, once written otherwise, is numbered.
+    const std::string a_again = (dir_ / "A" / "." / "mesh.vtu").string();
+    r = hexmap("quality " + a + " " + b + " " + a_again);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string top = r.out.substr(0, r.out.find('\n'));
+    EXPECT_NE(top.find(" A/mesh.vtu (1) "), std::string::npos) << r.out;
+    EXPECT_NE(top.find(" B/mesh.vtu "), std::string::npos) << r.out;
+    EXPECT_NE(top.find(" A/mesh.vtu (2)"), std::string::npos) << r.out;
+    r = hexmap("quality " + single + " " + single + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j.size(), 2u) << r.out;
+    EXPECT_EQ(j[0]["name"], "single.vtu (1)");
+    EXPECT_EQ(j[1]["name"], "single.vtu (2)");
+}
+
 // --force replaces earlier results only once the new inputs have been read: a mistyped path
 // leaves them as they were, and writes no run-failed.json among them.
 TEST_F(CliTest, SlowRunWithAMistypedInputKeepsTheEarlierResults)
@@ -236,6 +299,36 @@ TEST_F(CliTest, BlocksWarnsWhenTheTemplateLeavesPartOfTheBoneOut)
     r = hexmap("blocks " + femur.string() + " --kind voxel --block-size 8 -o " + (dir_ / "f8.vtk").string());
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
+}
+
+// A bone in metres (0.05 units across) is refused by `blocks`: a template made of it would be
+// one of a bone a thousand times too small. --allow-small makes one all the same.
+TEST_F(CliTest, BlocksRefusesASurfaceInMetres)
+{
+    TriangleSurface metres = io::read_surface(ex("opensim_mobl_r_index_proximal.stl"));
+    for (Vec3& p : metres.points)
+        p *= 0.001;
+    const fs::path surface = dir_ / "metres.stl", out = dir_ / "t.vtk";
+    io::write_stl(surface, metres);
+    Outcome r = hexmap("blocks " + surface.string() + " --kind box -o " + out.string());
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("metres.stl: the surface is 0.0"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("looks like metres"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("scale it by 1000"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--allow-small"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("[blocks]"), std::string::npos) << "work began: " << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    for (const auto& e : fs::directory_iterator(dir_))
+        EXPECT_TRUE(e.path().filename() == "metres.stl" || e.path().extension() == ".txt") << e.path();
+    r = hexmap("blocks " + surface.string() + " -o " + out.string());
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+
+    r = hexmap("blocks " + surface.string() + " --kind box --allow-small -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("(is this surface in metres?)"), std::string::npos) << r.err;
+    const BlockStructure t = io::read_blocks(out);
+    EXPECT_LT(bounding_box(t.points).diagonal(), 0.1);
 }
 
 // `correspondence` on two meshes of one template on surfaces with the same triangles: the table,

@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -154,6 +155,59 @@ BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size,
     return b;
 }
 
+std::vector<std::string> distinct_names(const std::vector<fs::path>& files)
+{
+    const size_t n = files.size();
+    std::vector<std::vector<std::string>> parts(n); // path components, the file name first
+    for (size_t i = 0; i < n; ++i) {
+        std::error_code ec;
+        fs::path full = fs::absolute(files[i], ec);
+        if (ec)
+            full = files[i];
+        for (const fs::path& c : full.lexically_normal())
+            if (!c.empty())
+                parts[i].push_back(c.string());
+        std::reverse(parts[i].begin(), parts[i].end());
+    }
+    auto same = [&](size_t i, size_t j) {
+        std::error_code ec;
+        return parts[i] == parts[j] || fs::equivalent(files[i], files[j], ec);
+    };
+    auto suffix = [&](size_t i, size_t k) {
+        fs::path r;
+        for (size_t c = std::min(k, parts[i].size()); c-- > 0;)
+            r /= parts[i][c];
+        return r.string();
+    };
+    std::vector<std::string> names(n);
+    for (size_t i = 0; i < n; ++i) {
+        // Suffixes of k parts differ from every other file's of k parts, so names of different
+        // lengths never clash either.
+        for (size_t k = 1; k <= parts[i].size() && names[i].empty(); ++k) {
+            const std::string mine = suffix(i, k);
+            bool unique = true;
+            for (size_t j = 0; j < n && unique; ++j)
+                unique = j == i || same(i, j) || suffix(j, k) != mine;
+            if (unique)
+                names[i] = mine;
+        }
+        if (names[i].empty())
+            names[i] = files[i].string();
+    }
+    for (size_t i = 0; i < n; ++i) {
+        size_t copies = 0, ordinal = 0;
+        for (size_t j = 0; j < n; ++j)
+            if (same(i, j)) {
+                ++copies;
+                if (j <= i)
+                    ++ordinal;
+            }
+        if (copies > 1)
+            names[i] += " (" + std::to_string(ordinal) + ")";
+    }
+    return names;
+}
+
 json quality_json(const QualitySummary& q)
 {
     auto count = [](const ElementCount& c) { return json{{"count", c.count}, {"fraction", c.fraction}}; };
@@ -212,13 +266,16 @@ std::string quality_table(const std::vector<std::string>& names, const std::vect
                           const std::vector<const SurfaceFidelity*>& f)
 {
     std::ostringstream o;
+    int width = 22; // columns widen to the longest name
+    for (const std::string& n : names)
+        width = std::max(width, static_cast<int>(n.size()));
     char buf[256];
     auto row = [&](const char* label, const std::function<std::string(size_t)>& cell) {
         std::snprintf(buf, sizeof buf, "%-34s", label);
         o << buf;
         for (size_t i = 0; i < q.size(); ++i) {
-            std::snprintf(buf, sizeof buf, " %22s", cell(i).c_str());
-            o << buf;
+            const std::string c = cell(i);
+            o << ' ' << std::string(static_cast<size_t>(std::max(0, width - static_cast<int>(c.size()))), ' ') << c;
         }
         o << '\n';
     };

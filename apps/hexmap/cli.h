@@ -120,6 +120,12 @@ TriangleSurface load_surface(const fs::path& p, const Console& con, json* report
 /// Reads and checks blocks; seeds computed from `element_size` (mm; 0: diagonal / 40) when absent.
 BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const Console& con, json* report);
 
+/// \brief Names that tell files apart, for table columns and JSON entries: each file's shortest
+/// trailing path parts that no other file ends with ("A/mesh.vtu" and "B/mesh.vtu" for two
+/// files called mesh.vtu); a file given more than once is numbered ("mesh.vtu (1)", "mesh.vtu (2)").
+/// Paths are compared as absolute, normalised paths, so "./A/m.vtu" and "A/m.vtu" are one file.
+std::vector<std::string> distinct_names(const std::vector<fs::path>& files);
+
 /// JSON of a quality summary (without the per-element vector).
 json quality_json(const QualitySummary& q);
 /// JSON of distance statistics (mm).

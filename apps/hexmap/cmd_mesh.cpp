@@ -169,7 +169,6 @@ int run_quality(const QualityArgs& a, const Console& con)
 {
     std::vector<QualitySummary> qs;
     std::vector<SurfaceFidelity> fs_;
-    std::vector<std::string> names;
     TriangleSurface surface;
     std::unique_ptr<SurfaceIndex> index;
     if (!a.surface.empty()) {
@@ -177,11 +176,15 @@ int run_quality(const QualityArgs& a, const Console& con)
         index = std::make_unique<SurfaceIndex>(surface);
     }
     json out = json::array();
-    for (const fs::path& p : a.meshes) {
+    const std::vector<std::string> names = distinct_names(a.meshes);
+    for (size_t i = 0; i < a.meshes.size(); ++i) {
+        const fs::path& p = a.meshes[i];
         const HexMesh m = io::read_hex_mesh(p);
         qs.push_back(summarize_quality(m));
-        names.push_back(p.filename().string());
-        json j = {{"file", p.string()}, {"nodes", m.points.size()}, {"quality", quality_json(qs.back())}};
+        json j = {{"file", p.string()},
+                  {"name", names[i]},
+                  {"nodes", m.points.size()},
+                  {"quality", quality_json(qs.back())}};
         if (index) {
             fs_.push_back(surface_fidelity(m, *index));
             j["fidelity"] = fidelity_json(fs_.back());
