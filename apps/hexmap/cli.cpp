@@ -103,13 +103,17 @@ std::string format_mm(double v)
     return b;
 }
 
-TriangleSurface load_surface(const fs::path& p, const Console& con, json* report)
+TriangleSurface load_surface(const fs::path& p, const Console& con, json* report, bool refuse_metres)
 {
     TriangleSurface s = io::read_surface(p);
     const auto check = prepare_surface(s, p.string());
     for (const auto& w : check.warnings)
         con(MessageKind::warning, w);
     // Bones are millimetres to decimetres across; far outside that, the units are likely wrong.
+    if (refuse_metres && check.diagonal < 2.0)
+        throw InvalidInput(p.string() + ": the surface is " + format_mm(check.diagonal) +
+                           " across: it looks like metres, and hexmap reads lengths in mm; scale it by 1000 "
+                           "(or give --allow-small if the bone really is this small)");
     if (check.diagonal < 2.0 || check.diagonal > 3000.0)
         con(MessageKind::warning, p.string() + ": the surface is " + format_mm(check.diagonal) +
                                       " across; hexmap reads lengths in mm (is this surface in " +

@@ -116,7 +116,9 @@ void check_registration(const RegistrationResult& reg, double target_diagonal, c
 /// Writes JSON through a temporary file.
 void write_json(const fs::path& p, const json& j);
 /// Reads and checks a surface; warnings go to the console; figures into `report` if given.
-TriangleSurface load_surface(const fs::path& p, const Console& con, json* report);
+/// A surface less than 2 mm across (likely in metres) is warned about, or, with `refuse_metres`,
+/// refused. \throw InvalidInput naming the file for a surface refused so.
+TriangleSurface load_surface(const fs::path& p, const Console& con, json* report, bool refuse_metres = false);
 /// Reads and checks blocks; seeds computed from `element_size` (mm; 0: diagonal / 40) when absent.
 BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const Console& con, json* report);
 

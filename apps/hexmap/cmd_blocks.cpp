@@ -21,6 +21,7 @@ struct BlocksArgs {
     double block_size = 0;
     bool no_pillow = false;
     bool allow_inverted = false;
+    bool allow_small = false;
     bool force = false;
 };
 
@@ -29,7 +30,9 @@ int run_blocks(const BlocksArgs& a, const Console& con)
     check_blocks_output(a.output);
     check_outputs({a.output}, a.force);
     con(MessageKind::stage, "read");
-    const TriangleSurface s = load_surface(a.surface, con, nullptr);
+    // A template of a bone in metres would be one of a bone a thousand times too small, and
+    // everything mapped or meshed from it would be too.
+    const TriangleSurface s = load_surface(a.surface, con, nullptr, !a.allow_small);
     con(MessageKind::stage, "blocks");
     BlockStructure blocks;
     double min_sj = 0;
@@ -134,6 +137,8 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
         ->check(positive());
     c->add_option("-o,--output", a->output, "template (.vtk legacy 4.2 or .vtu)")->required();
     c->add_flag("--allow-inverted", a->allow_inverted, "write the template even if blocks are inverted (to inspect them)");
+    c->add_flag("--allow-small", a->allow_small,
+                "make a template even of a surface less than 2 mm across (refused by default: it is likely in metres)");
     c->add_flag("-f,--force", a->force, "overwrite an existing output file");
     out.push_back({c, [a, &con] { return run_blocks(*a, con); }});
 }
