@@ -223,6 +223,34 @@ TEST_F(CliTest, QualityColumnsTellFilesOfOneNameApart)
     EXPECT_EQ(j[1]["name"], "single.vtu (2)");
 }
 
+// `quality` shows the shortest edge, where it is, the median edge and the elements with a
+// near-collapsed edge: one node of a grid of 4 mm cubes moved to leave an edge of 0.016 mm.
+TEST_F(CliTest, QualityReportsNearCollapsedEdges)
+{
+    BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3::Zero(), Vec3(12, 12, 12));
+    b.points.back() += Vec3(-3.984, 0, 0); // the far corner, towards its neighbour in the last element
+    const fs::path p = dir_ / "m.vtu";
+    io::write_hex_mesh(p, HexMesh{b.points, b.blocks, {}});
+    Outcome r = hexmap("quality " + p.string() + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json q = nlohmann::json::parse(r.out)["quality"];
+    EXPECT_NEAR(q["min_edge_mm"].get<double>(), 0.016, 1e-9) << r.out;
+    EXPECT_EQ(q["min_edge_element"].get<int>(), 26);
+    EXPECT_NEAR(q["median_edge_mm"].get<double>(), 4.0, 1e-9);
+    EXPECT_EQ(q["near_collapsed_elements"]["count"].get<int>(), 1);
+    EXPECT_DOUBLE_EQ(q["near_collapsed_edge_fraction"].get<double>(), 0.05);
+    r = hexmap("quality " + p.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto row = [&](const std::string& label) {
+        const auto at = r.out.find("\n" + label);
+        return at == std::string::npos ? std::string() : r.out.substr(at + 1, r.out.find('\n', at + 1) - at - 1);
+    };
+    EXPECT_NE(row("shortest edge (mm)").find(" 0.016"), std::string::npos) << r.out;
+    EXPECT_NE(row("  in element").find(" 26"), std::string::npos) << r.out;
+    EXPECT_NE(row("median edge (mm)").find(" 4"), std::string::npos) << r.out;
+    EXPECT_NE(row("near-collapsed (edge < 5% median)").find(" 1 (3.70%)"), std::string::npos) << r.out;
+}
+
 // --force replaces earlier results only once the new inputs have been read: a mistyped path
 // leaves them as they were, and writes no run-failed.json among them.
 TEST_F(CliTest, SlowRunWithAMistypedInputKeepsTheEarlierResults)

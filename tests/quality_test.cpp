@@ -476,6 +476,9 @@ TEST(QualitySummary, parallel_equals_serial)
     EXPECT_EQ(a.total_volume, b.total_volume);
     EXPECT_EQ(a.sj_histogram, b.sj_histogram);
     EXPECT_EQ(a.distorted.count, b.distorted.count);
+    EXPECT_EQ(a.median_edge_mm, b.median_edge_mm);
+    EXPECT_EQ(a.min_edge_element, b.min_edge_element);
+    EXPECT_EQ(a.near_collapsed_elements.count, b.near_collapsed_elements.count);
     ASSERT_EQ(a.worst.size(), b.worst.size());
     for (std::size_t w = 0; w < a.worst.size(); ++w)
         EXPECT_EQ(a.worst[w].element, b.worst[w].element);
@@ -494,6 +497,10 @@ TEST(QualitySummary, empty_mesh_and_bad_input)
     EXPECT_TRUE(std::isnan(s.min_volume));
     EXPECT_EQ(s.total_volume, 0.0);
     EXPECT_TRUE(s.worst.empty());
+    EXPECT_TRUE(std::isnan(s.min_edge_mm));
+    EXPECT_TRUE(std::isnan(s.median_edge_mm));
+    EXPECT_EQ(s.min_edge_element, -1);
+    EXPECT_EQ(s.near_collapsed_elements.count, 0u);
 
     hexmap::HexMesh bad = grid(1, 1, 1, 0.0);
     bad.elements[0][5] = 8; // only nodes 0-7 exist
@@ -504,6 +511,112 @@ TEST(QualitySummary, empty_mesh_and_bad_input)
     hexmap::QualityOptions no_bins;
     no_bins.histogram_bins = 0;
     EXPECT_THROW((void)hexmap::summarize_quality(grid(1, 1, 1, 0.0), no_bins), hexmap::InvalidInput);
+}
+
+// Shortest and median edge, and elements with a near-collapsed edge (shorter than a fraction of
+// the median edge), on grids of cubes with one node moved towards a neighbour.
+struct EdgeCase {
+    std::string name;
+    hexmap::HexMesh mesh;
+    double min_edge;                  // mm
+    int min_edge_element;             // lowest index among those with the shortest edge
+    double median_edge;               // mm
+    std::size_t near_collapsed;       // elements
+    double fraction = 0.05;           // QualityOptions::near_collapsed_edge_fraction
+};
+
+void PrintTo(const EdgeCase& c, std::ostream* os) { *os << c.name; }
+
+/// grid(n, n, n) scaled by `cell` mm, node (i, j, k) moved by `move` mm.
+hexmap::HexMesh moved_grid(int n, double cell, int i, int j, int k, const Vec3& move)
+{
+    hexmap::HexMesh m = grid(n, n, n, 0.0);
+    for (Vec3& p : m.points)
+        p *= cell;
+    m.points[static_cast<std::size_t>((k * (n + 1) + j) * (n + 1) + i)] += move;
+    return m;
+}
+
+std::vector<EdgeCase> edge_cases()
+{
+    const Vec3 none = Vec3::Zero();
+    // In grid(3, 3, 3) element (i, j, k) is number i + 3 j + 9 k. A 3^3 grid has 144 edges.
+    hexmap::HexMesh thin_layer = grid(3, 3, 3, 0.0);
+    for (Vec3& p : thin_layer.points)
+        p.z() = p.z() < 0.5 ? 0.0 : p.z() < 1.5 ? 1.0 : p.z() - 0.96; // layer k = 1 is 0.04 mm thick
+    hexmap::HexMesh with_non_finite;
+    add_hex(with_non_finite, box(Vec3::Zero(), Vec3(1, 1, 1)), 0);
+    Corners tiny_non_finite = non_finite().corners; // its finite edges are 0.01 mm
+    for (Vec3& p : tiny_non_finite)
+        p *= 0.01;
+    add_hex(with_non_finite, tiny_non_finite, 1);
+    add_hex(with_non_finite, box(Vec3(2, 0, 0), Vec3(1, 1, 0.5)), 2);
+    return {
+        {"unit_cube_grid_none", moved_grid(3, 1.0, 0, 0, 0, none), 1.0, 0, 1.0, 0},
+        {"grid_of_4mm_cubes_none", moved_grid(3, 4.0, 0, 0, 0, none), 4.0, 0, 4.0, 0},
+        // The far corner node moved 0.99 mm towards node (2, 3, 3): an edge of 0.01 mm in the last element.
+        {"corner_node_0.01mm_edge_one_element", moved_grid(3, 1.0, 3, 3, 3, Vec3(-0.99, 0, 0)), 0.01, 26, 1.0, 1},
+        // A node on the bottom face: its edge towards node (0, 1, 0) is in elements 0 and 3.
+        {"face_node_0.01mm_edge_two_elements", moved_grid(3, 1.0, 1, 1, 0, Vec3(-0.99, 0, 0)), 0.01, 0, 1.0, 2},
+        // An interior node: its edge towards node (0, 1, 1) is in elements 0, 3, 9 and 12.
+        {"interior_node_0.01mm_edge_four_elements", moved_grid(3, 1.0, 1, 1, 1, Vec3(-0.99, 0, 0)), 0.01, 0, 1.0, 4},
+        // The case that went unnoticed: a 0.016 mm edge in a mesh of 4 mm elements.
+        {"0.016mm_edge_in_4mm_mesh", moved_grid(3, 4.0, 3, 3, 3, Vec3(-3.984, 0, 0)), 0.016, 26, 4.0, 1},
+        {"edge_at_6_percent_of_median_not_counted", moved_grid(3, 1.0, 3, 3, 3, Vec3(-0.94, 0, 0)), 0.06, 26, 1.0, 0},
+        {"edge_at_4_percent_of_median_counted", moved_grid(3, 1.0, 3, 3, 3, Vec3(-0.96, 0, 0)), 0.04, 26, 1.0, 1},
+        {"larger_fraction_counts_the_6_percent_edge", moved_grid(3, 1.0, 3, 3, 3, Vec3(-0.94, 0, 0)), 0.06, 26, 1.0, 1,
+         0.1},
+        {"collapsed_edge_of_zero_length", moved_grid(3, 1.0, 3, 3, 3, Vec3(-1, 0, 0)), 0.0, 26, 1.0, 1},
+        // Relative to the median, so a whole layer of thin elements is counted (16 of the 144 edges are 0.04 mm).
+        {"thin_layer_all_nine_counted", thin_layer, 0.04, 9, 1.0, 9},
+        // Separate elements, 20 edges of 1 mm and 4 of 0.5 mm; the non-finite one is left out.
+        {"non_finite_element_left_out", with_non_finite, 0.5, 2, 1.0, 0},
+    };
+}
+
+class QualityEdges : public ::testing::TestWithParam<EdgeCase> {};
+
+TEST_P(QualityEdges, shortest_median_and_near_collapsed)
+{
+    const EdgeCase& c = GetParam();
+    hexmap::QualityOptions options;
+    options.near_collapsed_edge_fraction = c.fraction;
+    const hexmap::QualitySummary s = hexmap::summarize_quality(c.mesh, options);
+    EXPECT_NEAR(s.min_edge_mm, c.min_edge, 1e-12);
+    EXPECT_EQ(s.min_edge_element, c.min_edge_element);
+    EXPECT_NEAR(s.median_edge_mm, c.median_edge, 1e-12);
+    EXPECT_EQ(s.near_collapsed_elements.count, c.near_collapsed);
+    EXPECT_DOUBLE_EQ(s.near_collapsed_elements.fraction,
+                     static_cast<double>(c.near_collapsed) / static_cast<double>(c.mesh.elements.size()));
+    EXPECT_EQ(s.near_collapsed_edge_fraction, c.fraction);
+}
+
+INSTANTIATE_TEST_SUITE_P(Quality, QualityEdges, ::testing::ValuesIn(edge_cases()),
+                         [](const ::testing::TestParamInfo<EdgeCase>& i) {
+                             std::string n = i.param.name;
+                             for (char& ch : n)
+                                 if (!std::isalnum(static_cast<unsigned char>(ch)))
+                                     ch = '_';
+                             return n;
+                         });
+
+// The median is over the mesh's edges, each shared edge once: a 2^3 grid of 1 mm cubes and five
+// separate cubes of 3 mm have 54 edges of 1 mm and 60 of 3 mm (by element, 96 of 1 mm); the
+// median of an even count is the mean of the two middle lengths.
+TEST(QualitySummary, median_edge_counts_shared_edges_once)
+{
+    hexmap::HexMesh m = grid(2, 2, 2, 0.0);
+    for (int c = 0; c < 5; ++c)
+        add_hex(m, box(Vec3(5 + 4 * c, 0, 0), Vec3(3, 3, 3)), 0);
+    m.block_of.clear();
+    EXPECT_NEAR(hexmap::summarize_quality(m).median_edge_mm, 3.0, 1e-12);
+    hexmap::HexMesh n = grid(1, 1, 1, 0.0);
+    add_hex(n, box(Vec3(5, 0, 0), Vec3(3, 3, 3)), 0);
+    n.block_of.clear();
+    EXPECT_NEAR(hexmap::summarize_quality(n).median_edge_mm, 2.0, 1e-12); // 12 of 1 mm, 12 of 3 mm
+    hexmap::QualityOptions bad;
+    bad.near_collapsed_edge_fraction = -0.1;
+    EXPECT_THROW((void)hexmap::summarize_quality(n, bad), hexmap::InvalidInput);
 }
 
 // ---------------------------------------------------------------- VTK cross-check

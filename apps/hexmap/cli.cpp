@@ -240,6 +240,11 @@ json quality_json(const QualitySummary& q)
             {"min_jacobian_mm3", q.min_jacobian},
             {"max_edge_ratio", q.max_edge_ratio},
             {"max_skew", q.max_skew},
+            {"min_edge_mm", q.min_edge_mm},
+            {"min_edge_element", q.min_edge_element},
+            {"median_edge_mm", q.median_edge_mm},
+            {"near_collapsed_edge_fraction", q.near_collapsed_edge_fraction},
+            {"near_collapsed_elements", count(q.near_collapsed_elements)},
             {"worst", worst}};
 }
 
@@ -307,6 +312,16 @@ std::string quality_table(const std::vector<std::string>& names, const std::vect
     row("volume (mm^3)", [&](size_t i) { return num(q[i].total_volume, "%.2f"); });
     row("min Jacobian (mm^3)", [&](size_t i) { return num(q[i].min_jacobian, "%.4g"); });
     row("max edge ratio", [&](size_t i) { return num(q[i].max_edge_ratio, "%.3g"); });
+    row("shortest edge (mm)", [&](size_t i) { return num(q[i].min_edge_mm, "%.4g"); });
+    row("  in element", [&](size_t i) { return std::to_string(q[i].min_edge_element); });
+    row("median edge (mm)", [&](size_t i) { return num(q[i].median_edge_mm, "%.4g"); });
+    {
+        // Labelled with the fraction used, which is the same for every column.
+        char label[64];
+        std::snprintf(label, sizeof label, "near-collapsed (edge < %g%% median)",
+                      q.empty() ? 0.0 : 100.0 * q[0].near_collapsed_edge_fraction);
+        row(label, [&](size_t i) { return cnt(q[i].near_collapsed_elements); });
+    }
     bool any_f = false;
     for (const auto* x : f)
         any_f = any_f || x;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <numeric>
@@ -11,6 +12,7 @@
 #include <Eigen/LU>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include "hexmap/core/errors.h"
 
@@ -29,6 +31,7 @@ struct HexFrame {
     std::array<std::array<Vec3, 3>, 8> corner_edges; ///< edges from corner k to corner_neighbors[k]
     std::array<Vec3, 3> axes;                        ///< X1, X2, X3 (each a sum of 4 edges)
     double collapse_length = 0;                      ///< mm
+    double min_edge = 0;                             ///< mm, NaN when not finite
     bool collapsed = false;
     bool finite = true;
 };
@@ -49,6 +52,7 @@ HexFrame make_frame(const hex::Corners& c)
     f.collapse_length = collapsed_edge_tolerance * longest;
     for (double l : length)
         f.collapsed = f.collapsed || !(l > f.collapse_length);
+    f.min_edge = f.finite ? *std::min_element(length.begin(), length.end()) : not_a_number;
 
     for (int k = 0; k < 8; ++k)
         for (int j = 0; j < 3; ++j)
@@ -193,6 +197,7 @@ HexQuality quality_of(const hex::Corners& c, const HexFrame& f, const Distortion
     const auto angles = angle_range_of(f);
     q.min_angle = angles[0];
     q.max_angle = angles[1];
+    q.min_edge = f.min_edge;
     q.angle_out_of_bounds =
         !f.finite || f.collapsed || q.min_angle < limits.min_angle_deg || q.max_angle > limits.max_angle_deg;
     q.distorted = !f.finite || f.collapsed || !(q.volume > 0) || !(q.jacobian > 0) ||
@@ -215,6 +220,38 @@ ElementCount count_of(std::size_t count, std::size_t total)
     return {count, total == 0 ? 0.0 : static_cast<double>(count) / static_cast<double>(total)};
 }
 
+/// Median length of the edges of the finite elements, each edge once; NaN when there is none.
+double median_edge_length(const HexMesh& mesh, const std::vector<HexQuality>& q, bool parallel)
+{
+    std::vector<std::uint64_t> keys;
+    keys.reserve(12 * mesh.elements.size());
+    for (std::size_t e = 0; e < mesh.elements.size(); ++e) {
+        if (!q[e].finite)
+            continue;
+        for (const auto& edge : hex::edges) {
+            const auto a = static_cast<std::uint32_t>(mesh.elements[e][edge[0]]);
+            const auto b = static_cast<std::uint32_t>(mesh.elements[e][edge[1]]);
+            keys.push_back(std::uint64_t{std::min(a, b)} << 32 | std::max(a, b));
+        }
+    }
+    if (parallel)
+        tbb::parallel_sort(keys.begin(), keys.end());
+    else
+        std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    if (keys.empty())
+        return not_a_number;
+    std::vector<double> length(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i)
+        length[i] = (mesh.points[keys[i] >> 32] - mesh.points[keys[i] & 0xffffffffu]).norm();
+    // As percentile(sorted, 50): the middle order statistic, or the mean of the two middle ones.
+    const auto mid = length.begin() + static_cast<std::ptrdiff_t>((length.size() - 1) / 2);
+    std::nth_element(length.begin(), mid, length.end());
+    const double lo = *mid;
+    const double hi = length.size() % 2 == 1 ? lo : *std::min_element(mid + 1, length.end());
+    return 0.5 * (lo + hi);
+}
+
 void check_input(const HexMesh& mesh, const QualityOptions& options)
 {
     if (options.histogram_bins < 1)
@@ -223,6 +260,9 @@ void check_input(const HexMesh& mesh, const QualityOptions& options)
     if (options.worst_count < 0)
         throw InvalidInput("summarize_quality: worst_count must not be negative, not " +
                            std::to_string(options.worst_count));
+    if (!(options.near_collapsed_edge_fraction >= 0))
+        throw InvalidInput("summarize_quality: near_collapsed_edge_fraction must be at least 0, not " +
+                           std::to_string(options.near_collapsed_edge_fraction));
     if (!mesh.block_of.empty() && mesh.block_of.size() != mesh.elements.size())
         throw InvalidInput("summarize_quality: block_of has " + std::to_string(mesh.block_of.size()) +
                            " entries for " + std::to_string(mesh.elements.size()) + " elements");
@@ -351,6 +391,25 @@ QualitySummary summarize_quality(const HexMesh& mesh, const QualityOptions& opti
     s.distorted = count_of(distorted, n);
     s.collapsed = count_of(collapsed, n);
     s.non_finite = count_of(non_finite, n);
+
+    // Edges: the shortest, the median, and the elements with an edge far shorter than the median.
+    const bool parallel = n >= options.parallel_min_elements && n > 1;
+    s.median_edge_mm = median_edge_length(mesh, q, parallel);
+    s.near_collapsed_edge_fraction = options.near_collapsed_edge_fraction;
+    const double near_collapsed_length = options.near_collapsed_edge_fraction * s.median_edge_mm;
+    double min_edge = infinity;
+    std::size_t near_collapsed = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!q[i].finite)
+            continue;
+        if (q[i].min_edge < min_edge) {
+            min_edge = q[i].min_edge;
+            s.min_edge_element = static_cast<int>(i);
+        }
+        near_collapsed += q[i].min_edge < near_collapsed_length ? 1 : 0;
+    }
+    s.min_edge_mm = s.min_edge_element >= 0 ? min_edge : not_a_number;
+    s.near_collapsed_elements = count_of(near_collapsed, n);
 
     const bool any_finite = non_finite < n;
     s.total_volume = total_volume;

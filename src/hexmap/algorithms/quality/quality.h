@@ -105,6 +105,7 @@ struct HexQuality {
     double edge_ratio = std::numeric_limits<double>::infinity(); ///< dimensionless, >= 1
     double min_angle = 0;                                        ///< degrees
     double max_angle = 180;                                      ///< degrees
+    double min_edge = 0; ///< mm, the shortest of the 12 edges; NaN for a non-finite hex
     bool collapsed_edge = false;                                 ///< some edge is collapsed
     bool finite = true;                                          ///< every coordinate is finite
     bool angle_out_of_bounds = false; ///< some corner angle is outside the limits' window
@@ -120,6 +121,10 @@ struct QualityOptions {
     int histogram_bins = 20;                   ///< equal bins of the scaled Jacobian over [-1, 1], >= 1
     int worst_count = 10;                      ///< how many lowest-SJ elements to list, >= 0
     DistortionLimits limits{};                 ///< IA-FEMesh's window for angles and skew
+    /// An element with an edge shorter than this fraction of the mesh's median edge length has a
+    /// near-collapsed edge (dimensionless, >= 0): 0.016 mm in a mesh of 4 mm elements is 0.004.
+    /// Such an element may keep a fine scaled Jacobian and still be useless for analysis.
+    double near_collapsed_edge_fraction = 0.05;
     std::size_t parallel_min_elements = 20000; ///< meshes this large are evaluated with TBB
 };
 
@@ -159,6 +164,17 @@ struct QualitySummary {
     double min_jacobian = 0;          ///< mm^3, hex_jacobian
     double max_edge_ratio = 0;        ///< dimensionless (+infinity with a collapsed edge)
     double max_skew = 0;              ///< dimensionless
+    /// mm, the shortest edge of the mesh (non-finite elements left out); NaN when there is none.
+    double min_edge_mm = 0;
+    int min_edge_element = -1; ///< the element with that edge (the lowest index on ties); -1 when none
+    /// mm, the median length of the mesh's edges, each edge shared by elements counted once
+    /// (edges of non-finite elements left out; the mean of the two middle ones for an even count).
+    double median_edge_mm = 0;
+    /// The options' near_collapsed_edge_fraction with which near_collapsed_elements was counted.
+    double near_collapsed_edge_fraction = 0;
+    /// Finite elements with an edge shorter than near_collapsed_edge_fraction × median_edge_mm
+    /// ("near-collapsed edges"; collapsed edges among them).
+    ElementCount near_collapsed_elements;
     /// Counts of SJ in histogram_bins equal bins over [-1, 1]; bin i covers
     /// [-1 + i w, -1 + (i + 1) w) with w = 2 / bins, the last bin includes 1.
     std::vector<std::size_t> sj_histogram;
@@ -170,7 +186,7 @@ struct QualitySummary {
 /// options.parallel_min_elements elements; the result does not depend on it).
 /// \param mesh nodes in mm, hexes in VTK order; block_of empty or one entry per element.
 /// \throw InvalidInput for an element index out of range, a block_of of the wrong size, or
-/// histogram_bins < 1 or worst_count < 0.
+/// histogram_bins < 1, worst_count < 0 or a near_collapsed_edge_fraction that is negative or NaN.
 [[nodiscard]] QualitySummary summarize_quality(const HexMesh& mesh, const QualityOptions& options = {});
 
 } // namespace hexmap
