@@ -108,6 +108,10 @@ add_executable(hexmap_cli
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::hexmap hexmap::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_cli)
+# `cmake --install build --prefix /usr/local` puts the tool at /usr/local/bin/hexmap (the library
+# is static and linked into it).
+include(GNUInstallDirs)
+install(TARGETS hexmap_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(HEXMAP_BUILD_TESTS)
   enable_testing()

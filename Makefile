@@ -6,8 +6,10 @@ DEBS := cmake g++ make libeigen3-dev libnanoflann-dev libvtk9-dev libcli11-dev n
         python3-vtk9 python3-numpy
 EXAMPLE := examples/phalanx
 DEMO_OUT ?= demo-output
+# `make install` puts the tool at $(DESTDIR)$(PREFIX)/bin/hexmap.
+PREFIX ?= /usr/local
 
-.PHONY: deps configure build demo test test-slow bench clean
+.PHONY: deps configure build install demo test test-slow bench clean
 
 deps:
 	@missing=$$(for p in $(DEBS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
@@ -22,6 +24,10 @@ configure: deps
 
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
+
+install: configure
+	cmake --build $(BUILD) -j $(JOBS) --target hexmap_cli
+	DESTDIR="$(DESTDIR)" cmake --install $(BUILD) --prefix "$(PREFIX)"
 
 demo: configure
 	cmake --build $(BUILD) -j $(JOBS) --target hexmap_cli
