@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -119,14 +120,67 @@ bool render_pictures(const std::function<void()>& here, const std::vector<std::s
     return false;
 }
 
-TriangleSurface load_surface(const fs::path& p, const Console& con, json* report)
+TriangleSurface load_surface(const fs::path& p, const Console& con, json* report, bool refuse_metres)
 {
-    return workflow::load_surface(p, con.callback(), report);
+    return workflow::load_surface(p, con.callback(), report, refuse_metres);
 }
 
 BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const Console& con, json* report)
 {
     return workflow::load_blocks(p, reorder, element_size, con.callback(), report);
+}
+
+std::vector<std::string> distinct_names(const std::vector<fs::path>& files)
+{
+    const size_t n = files.size();
+    std::vector<std::vector<std::string>> parts(n); // path components, the file name first
+    for (size_t i = 0; i < n; ++i) {
+        std::error_code ec;
+        fs::path full = fs::absolute(files[i], ec);
+        if (ec)
+            full = files[i];
+        for (const fs::path& c : full.lexically_normal())
+            if (!c.empty())
+                parts[i].push_back(c.string());
+        std::reverse(parts[i].begin(), parts[i].end());
+    }
+    auto same = [&](size_t i, size_t j) {
+        std::error_code ec;
+        return parts[i] == parts[j] || fs::equivalent(files[i], files[j], ec);
+    };
+    auto suffix = [&](size_t i, size_t k) {
+        fs::path r;
+        for (size_t c = std::min(k, parts[i].size()); c-- > 0;)
+            r /= parts[i][c];
+        return r.string();
+    };
+    std::vector<std::string> names(n);
+    for (size_t i = 0; i < n; ++i) {
+        // Suffixes of k parts differ from every other file's of k parts, so names of different
+        // lengths never clash either.
+        for (size_t k = 1; k <= parts[i].size() && names[i].empty(); ++k) {
+            const std::string mine = suffix(i, k);
+            bool unique = true;
+            for (size_t j = 0; j < n && unique; ++j)
+                unique = j == i || same(i, j) || suffix(j, k) != mine;
+            if (unique)
+                names[i] = mine;
+        }
+        if (names[i].empty())
+            names[i] = files[i].string();
+    }
+    for (size_t i = 0; i < n; ++i) {
+        size_t copies = 0, ordinal = 0;
+        for (size_t j = 0; j < n; ++j)
+            if (same(i, j)) {
+                ++copies;
+                if (j <= i)
+                    ++ordinal;
+            }
+        if (copies > 1)
+            names[i] += " (" + std::to_string(ordinal) + ")";
+    }
+    return names;
 }
 
 } // namespace hexmap::cli

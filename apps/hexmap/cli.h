@@ -122,8 +122,9 @@ void check_registration(const RegistrationResult& reg, double target_diagonal, c
 /// keeps failing, warns that the pictures are skipped.
 /// \return whether the pictures were drawn. Exceptions of `here` pass on.
 bool render_pictures(const std::function<void()>& here, const std::vector<std::string>& args, const Console& con);
-/// Reads and checks a surface (workflow::load_surface); warnings go to the console.
-TriangleSurface load_surface(const fs::path& p, const Console& con, json* report);
+/// Reads and checks a surface (workflow::load_surface); warnings go to the console; with
+/// `refuse_metres`, a surface less than 2 mm across is refused (InvalidInput) rather than warned about.
+TriangleSurface load_surface(const fs::path& p, const Console& con, json* report, bool refuse_metres = false);
 /// Reads and checks blocks (workflow::load_blocks); seeds computed from `element_size` when absent.
 BlockStructure load_blocks(const fs::path& p, bool reorder, double element_size, const Console& con, json* report);
 
@@ -134,5 +135,12 @@ using workflow::quality_json;
 using workflow::quality_table;
 using workflow::write_json;
 using workflow::read_json;
+
+/// \brief Names that tell files apart, for table columns and JSON entries: each file's shortest
+/// trailing path parts that no other file ends with ("A/mesh.vtu" and "B/mesh.vtu" for two
+/// files called mesh.vtu); a file given more than once is numbered ("mesh.vtu (1)", "mesh.vtu (2)").
+/// Paths are compared as absolute, normalised paths, so "./A/m.vtu" and "A/m.vtu" are one file.
+std::vector<std::string> distinct_names(const std::vector<fs::path>& files);
+
 
 } // namespace hexmap::cli

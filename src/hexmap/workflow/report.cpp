@@ -1,5 +1,6 @@
 #include "hexmap/workflow/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -35,13 +36,17 @@ struct Fnv1a {
 
 } // namespace
 
-TriangleSurface load_surface(const fs::path& p, const ProgressCallback& progress, json* rep)
+TriangleSurface load_surface(const fs::path& p, const ProgressCallback& progress, json* rep, bool refuse_metres)
 {
     TriangleSurface s = io::read_surface(p);
     const auto check = prepare_surface(s, p.string());
     for (const auto& w : check.warnings)
         report(progress, MessageKind::warning, w);
     // Bones are millimetres to decimetres across; far outside that, the units are likely wrong.
+    if (refuse_metres && check.diagonal < 2.0)
+        throw InvalidInput(p.string() + ": the surface is " + format_mm(check.diagonal) +
+                           " across: it looks like metres, and hexmap reads lengths in mm; scale it by 1000 "
+                           "(or give --allow-small if the bone really is this small)");
     if (check.diagonal < 2.0 || check.diagonal > 3000.0)
         report(progress, MessageKind::warning,
                p.string() + ": the surface is " + format_mm(check.diagonal) +
@@ -163,6 +168,11 @@ json quality_json(const QualitySummary& q)
             {"min_jacobian_mm3", q.min_jacobian},
             {"max_edge_ratio", q.max_edge_ratio},
             {"max_skew", q.max_skew},
+            {"min_edge_mm", q.min_edge_mm},
+            {"min_edge_element", q.min_edge_element},
+            {"median_edge_mm", q.median_edge_mm},
+            {"near_collapsed_edge_fraction", q.near_collapsed_edge_fraction},
+            {"near_collapsed_elements", count(q.near_collapsed_elements)},
             {"worst", worst}};
 }
 
@@ -191,13 +201,16 @@ std::string quality_table(const std::vector<std::string>& names, const std::vect
                           const std::vector<const SurfaceFidelity*>& f)
 {
     std::ostringstream o;
+    int width = 22; // columns widen to the longest name
+    for (const std::string& n : names)
+        width = std::max(width, static_cast<int>(n.size()));
     char buf[256];
     auto row = [&](const char* label, const std::function<std::string(size_t)>& cell) {
         std::snprintf(buf, sizeof buf, "%-34s", label);
         o << buf;
         for (size_t i = 0; i < q.size(); ++i) {
-            std::snprintf(buf, sizeof buf, " %22s", cell(i).c_str());
-            o << buf;
+            const std::string c = cell(i);
+            o << ' ' << std::string(static_cast<size_t>(std::max(0, width - static_cast<int>(c.size()))), ' ') << c;
         }
         o << '\n';
     };
@@ -225,6 +238,16 @@ std::string quality_table(const std::vector<std::string>& names, const std::vect
     row("volume (mm^3)", [&](size_t i) { return num(q[i].total_volume, "%.2f"); });
     row("min Jacobian (mm^3)", [&](size_t i) { return num(q[i].min_jacobian, "%.4g"); });
     row("max edge ratio", [&](size_t i) { return num(q[i].max_edge_ratio, "%.3g"); });
+    row("shortest edge (mm)", [&](size_t i) { return num(q[i].min_edge_mm, "%.4g"); });
+    row("  in element", [&](size_t i) { return std::to_string(q[i].min_edge_element); });
+    row("median edge (mm)", [&](size_t i) { return num(q[i].median_edge_mm, "%.4g"); });
+    {
+        // Labelled with the fraction used, which is the same for every column.
+        char label[64];
+        std::snprintf(label, sizeof label, "near-collapsed (edge < %g%% median)",
+                      q.empty() ? 0.0 : 100.0 * q[0].near_collapsed_edge_fraction);
+        row(label, [&](size_t i) { return cnt(q[i].near_collapsed_elements); });
+    }
     bool any_f = false;
     for (const auto* x : f)
         any_f = any_f || x;

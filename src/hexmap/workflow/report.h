@@ -21,9 +21,11 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 /// Reads and checks a surface (prepare_surface); its warnings, and one when its size suggests
-/// other units than mm, go to `progress`; its figures into `*report` when given.
+/// other units than mm, go to `progress`; its figures into `*report` when given. With
+/// `refuse_metres`, a surface less than 2 mm across (likely in metres) is refused instead.
 /// \throw IoError, InvalidInput naming the file.
-TriangleSurface load_surface(const fs::path& p, const ProgressCallback& progress, json* report);
+TriangleSurface load_surface(const fs::path& p, const ProgressCallback& progress, json* report,
+                             bool refuse_metres = false);
 
 /// Reads and checks blocks (check_blocks, inside-out blocks reordered when `reorder`); seeds
 /// computed for `element_size` (mm; 0: the blocks' diagonal / 40) when the file has none.

@@ -89,6 +89,16 @@ std::vector<std::string> judge(const PipelineResult& r, const RunGoals& g)
                       q.max_edge_ratio, g.max_edge_ratio);
         missed.emplace_back(text);
     }
+    // An edge far shorter than the mesh's others (0.016 mm in a mesh of 4 mm elements) is a
+    // collapse even where the element's edge ratio is modest (all its edges short).
+    if (q.near_collapsed_elements.count > 0) {
+        std::snprintf(text, sizeof text,
+                      "%zu element(s) with a near-collapsed edge, shorter than %.0f%% of the median edge (%.3g mm): "
+                      "the shortest, %.3g mm, in element %d of mesh.inp",
+                      q.near_collapsed_elements.count, 100 * q.near_collapsed_edge_fraction, q.median_edge_mm,
+                      q.min_edge_mm, q.min_edge_element + 1);
+        missed.emplace_back(text);
+    }
     return missed;
 }
 
