@@ -4,7 +4,9 @@
 # exit codes, mesh.vtu and mesh.inp byte for byte; tests/snakemake_test.py, cohort `ci`: a right
 # phalanx, a left one mirrored, one bone the template cannot fit).
 #
-#   .ci/slurm_workflow.sh DIR_OF_BINARY      (DIR_OF_BINARY/hexmap; run as root, no systemd)
+#   .ci/slurm_workflow.sh DIR_OF_BINARY [OPTIONS]   (DIR_OF_BINARY/hexmap; run as root, no systemd)
+#   OPTIONS go to tests/snakemake_test.py: e.g. --manifest M.csv --template T.vtk --template-surface TS.stl
+#   --template-side right --run-options "..." for a cohort of one's own instead of the `ci` one
 #
 # Slurm pitfalls handled: USER unset (snakemake 7.21's executor reads it), status polling
 # (--max-status-checks-per-second 1, else 33 s between checks), proctrack/cgroup (needs a freezer
@@ -15,7 +17,7 @@ cd "$(dirname "$0")/.."
 T0=$(date +%s.%N); ts() { printf '[%6.1fs] %s\n' "$(echo "$(date +%s.%N) - $T0" | bc)" "$*"; }
 die() { echo "FAIL: $*" >&2; exit 1; }
 
-[ $# = 1 ] || { echo "usage: $0 DIR_OF_BINARY" >&2; exit 2; }
+[ $# -ge 1 ] || { echo "usage: $0 DIR_OF_BINARY [tests/snakemake_test.py options, e.g. --manifest M ...]" >&2; exit 2; }
 [ -d "$1" ] || die "$1: not a directory (the folder of the hexmap binary)"
 HEXMAP=$(cd "$1" && pwd)/hexmap
 [ -x "$HEXMAP" ] || die "$HEXMAP: not an executable"
@@ -90,7 +92,7 @@ ts "slurm up (slurmctld ${PIDS[1]}, slurmd ${PIDS[2]})"
 # ---- the cohort: hexmap batch, snakemake locally, snakemake --slurm ----------------
 # Per subject at most 1 GB and 10 min on Slurm (phalanges need about 200 MB and a few seconds).
 ts "workflow check start"
-tests/snakemake_test.py --hexmap "$HEXMAP" --work "$W/cohort" --cohort ci --shared ../shared --slurm \
+tests/snakemake_test.py --hexmap "$HEXMAP" --work "$W/cohort" --cohort ci --shared ../shared "${@:2}" --slurm \
   --slurm-args "--default-resources slurm_partition=debug --set-resources subject:mem_mb=1000 \
 subject:runtime=10 population:mem_mb=1000 population:runtime=10 --max-status-checks-per-second 1" \
   || rc=$?

@@ -171,7 +171,18 @@ def main():
                     "population:runtime=10 --max-status-checks-per-second 1",
                     help="extra arguments of snakemake --slurm")
     ap.add_argument("--timeout", type=int, default=900, help="seconds each stage may take")
+    ap.add_argument("--manifest", help="a cohort of one's own instead of --cohort (with --template, "
+                    "--template-surface, --template-side): no expectation but agreement with hexmap batch")
+    ap.add_argument("--template", help="with --manifest")
+    ap.add_argument("--template-surface", help="with --manifest")
+    ap.add_argument("--template-side", default="right", help="with --manifest")
+    ap.add_argument("-j", "--jobs", type=int, default=2, help="jobs at once (batch, local snakemake)")
     a = ap.parse_args()
+    global TEMPLATE, TEMPLATE_SURFACE
+    if a.manifest:
+        if not (a.template and a.template_surface):
+            ap.error("--manifest needs --template and --template-surface")
+        TEMPLATE, TEMPLATE_SURFACE = Path(a.template).resolve(), Path(a.template_surface).resolve()
 
     snakemake = shutil.which("snakemake")
     if not snakemake:
@@ -187,8 +198,11 @@ def main():
         for d in ("batch", "local", "slurm", "sm-local", "sm-slurm"):
             shutil.rmtree(work / d, ignore_errors=True)
         work.mkdir(parents=True, exist_ok=True)
-        manifest, meshed, failing = write_cohort(a.cohort, work, Path(a.shared).resolve())
-        say(f"cohort {a.cohort}: {manifest}")
+        if a.manifest:
+            manifest, meshed, failing = Path(a.manifest).resolve(), None, None
+        else:
+            manifest, meshed, failing = write_cohort(a.cohort, work, Path(a.shared).resolve())
+        say(f"cohort {a.manifest or a.cohort}: {manifest}")
         # Until `hexmap population` exists, batch and the workflow stop after the subjects.
         if not population:
             say(f"{hexmap} has no `population` command: batch runs with --no-population, the workflow up to "
@@ -198,27 +212,34 @@ def main():
         t = time.monotonic()
         log = work / "batch.log"
         rc = run([hexmap, "batch", manifest, "--template", TEMPLATE, "--template-surface", TEMPLATE_SURFACE,
-                  "-o", work / "batch", "-j", "2", "--template-side", "right", "--run-options", a.run_options,
+                  "-o", work / "batch", "-j", str(a.jobs), "--template-side", a.template_side,
+                  "--run-options", a.run_options,
                   *([] if population else ["--no-population"])], log, a.timeout)
         say(f"hexmap batch: exit code {rc}, {time.monotonic() - t:.1f} s")
+        plan = json.loads((work / "batch" / "plan.json").read_text())
+        if meshed is None:
+            # One's own cohort: what batch gave is the reference.
+            codes = {s["subject"]: exit_code(work / "batch" / "subjects" / s["subject"]) for s in plan["subjects"]}
+            meshed = {s for s, c in codes.items() if c in (0, 7)}
+            failing = {s: c for s, c in codes.items() if c not in (0, 7)}
+            say(f"hexmap batch: {len(meshed)} meshed, {len(failing)} failed {sorted(failing.items())}")
         # 0 all passed, 7 all valid with goals missed, 9 a subject failed.
         expected = {9} if failing else {0, 7}
         if rc not in expected:
             raise Failure(f"hexmap batch: exit code {rc}, expected {sorted(expected)}:\n{tail(log)}")
-        plan = json.loads((work / "batch" / "plan.json").read_text())
         subjects = sorted(meshed | set(failing))
         if sorted(s["subject"] for s in plan["subjects"]) != subjects:
             raise Failure(f"{work / 'batch' / 'plan.json'}: subjects {[s['subject'] for s in plan['subjects']]}, "
                           f"expected {subjects}")
         mirrored = sorted(s["subject"] for s in plan["subjects"] if s["mirror"])
-        if mirrored != sorted(s for s in subjects if s.startswith("left_")):
+        if not a.manifest and mirrored != sorted(s for s in subjects if s.startswith("left_")):
             raise Failure(f"{work / 'batch' / 'plan.json'}: mirrored subjects {mirrored}, expected the left ones")
 
         config = ["--config", f"manifest={manifest}", f"template={TEMPLATE}",
                   f"template_surface={TEMPLATE_SURFACE}", f"hexmap={hexmap}", f"batch_options={a.run_options}",
-                  "template_side=right"]
+                  f"template_side={a.template_side}"]
         targets = [] if population else ["subjects"]
-        runs = [("local", [snakemake, "-s", SNAKEFILE, "-d", work / "sm-local", "-j", "2"])]
+        runs = [("local", [snakemake, "-s", SNAKEFILE, "-d", work / "sm-local", "-j", str(a.jobs)])]
         if a.slurm:
             runs.append(("slurm", [snakemake, "--slurm", "-s", SNAKEFILE, "-d", work / "sm-slurm", "-j", "3",
                                    *shlex.split(a.slurm_args)]))
