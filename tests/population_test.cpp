@@ -488,6 +488,10 @@ TEST_F(PopulationCliTest, TableShapeModelAndPictureOfTwoRealRuns)
     EXPECT_EQ(rows[0].at("same_numbering"), "yes");
     EXPECT_EQ(rows[1].at("same_numbering"), "yes");
     EXPECT_EQ(rows[0].at("nodes"), rows[1].at("nodes"));
+    // How far improvement slid the boundary nodes (the runs' report.json): a distance, given for the meshed only.
+    for (int k : {0, 1})
+        EXPECT_GE(std::stod(rows[static_cast<size_t>(k)].at("boundary_slide_mm")), 0.0) << k;
+    EXPECT_TRUE(rows[2].at("boundary_slide_mm").empty());
     // The mirrored run's mesh.vtu, hashed as written, differs: its elements list their nodes in
     // mirrored local order.
     EXPECT_NE(connectivity_hash(io::read_hex_mesh(cohort() / "subjects" / "L" / "mesh.vtu")),

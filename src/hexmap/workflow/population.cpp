@@ -256,6 +256,7 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
     s.max_edge_ratio = number_at(rep, "quality_improved/max_edge_ratio");
     s.fit_mean_mm = number_at(rep, "fidelity/surface_to_mesh_by_area/mean_mm");
     s.fit_p99_mm = number_at(rep, "fidelity/surface_to_mesh_by_area/p99_mm");
+    s.boundary_slide_mm = number_at(rep, "improvement/boundary_slide/mean_mm");
     if (rep.contains("timings_s") && rep["timings_s"].is_object()) {
         double t = 0;
         for (const auto& [stage, v] : rep["timings_s"].items())
@@ -308,14 +309,14 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
 std::string population_csv(const PopulationResult& r)
 {
     std::string t = "subject,status,exit_code,failed_stage,reason,nodes,elements,connectivity_hash,same_numbering,"
-                    "min_sj,max_edge_ratio,fit_mean_mm,fit_p99_mm,time_s,mirror\n";
+                    "min_sj,max_edge_ratio,fit_mean_mm,fit_p99_mm,boundary_slide_mm,time_s,mirror\n";
     for (const SubjectSummary& s : r.subjects) {
         t += csv_field(s.subject) + "," + status_name(s.status) + "," +
              (s.exit_code ? std::to_string(*s.exit_code) : "") + "," + csv_field(s.failed_stage) + "," +
              csv_field(s.reason) + "," + count_text(s.nodes) + "," + count_text(s.elements) + "," +
              csv_field(s.connectivity_hash) + "," + (s.meshed() ? (s.same_numbering ? "yes" : "no") : "") + "," +
              num(s.min_sj) + "," + num(s.max_edge_ratio) + "," + num(s.fit_mean_mm) + "," + num(s.fit_p99_mm) + "," +
-             num(s.time_s, "%.3f") + "," + s.mirror + "\n";
+             num(s.boundary_slide_mm) + "," + num(s.time_s, "%.3f") + "," + s.mirror + "\n";
     }
     return t;
 }
@@ -357,14 +358,15 @@ std::string population_md(const fs::path& dir, const json& plan, const Populatio
       << "), [surface fit](figures/fit.svg) (mean by area, goal " << num(o.goal_fit_mean_mm) << " mm).\n\n";
 
     m << "| subject | status | exit | nodes | elements | same numbering | min SJ | max edge ratio | fit mean (mm) | "
-         "fit p99 (mm) | time (s) | mirror | mesh |\n";
-    m << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "fit p99 (mm) | boundary slide (mm) | time (s) | mirror | mesh |\n";
+    m << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const SubjectSummary& s : r.subjects) {
         m << "| " << md_cell(s.subject) << " | " << status_name(s.status) << " | "
           << (s.exit_code ? std::to_string(*s.exit_code) : "") << " | " << count_text(s.nodes) << " | "
           << count_text(s.elements) << " | " << (s.meshed() ? (s.same_numbering ? "yes" : "no") : "") << " | "
           << num(s.min_sj, "%.3f") << " | " << num(s.max_edge_ratio, "%.1f") << " | " << num(s.fit_mean_mm, "%.3f")
-          << " | " << num(s.fit_p99_mm, "%.3f") << " | " << num(s.time_s, "%.1f") << " | " << s.mirror << " | ";
+          << " | " << num(s.fit_p99_mm, "%.3f") << " | " << num(s.boundary_slide_mm, "%.3f") << " | "
+          << num(s.time_s, "%.1f") << " | " << s.mirror << " | ";
         if (s.has_thumbnail)
             m << "[picture](" << link(dir, s.outdir / "figures" / "b_mesh_scaled_jacobian.png") << ")";
         m << " |\n";

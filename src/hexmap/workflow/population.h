@@ -62,6 +62,9 @@ struct SubjectSummary {
     double max_edge_ratio = std::numeric_limits<double>::quiet_NaN(); ///< after improvement
     double fit_mean_mm = std::numeric_limits<double>::quiet_NaN();    ///< surface to mesh by area, mm
     double fit_p99_mm = std::numeric_limits<double>::quiet_NaN();     ///< surface to mesh by area, mm
+    /// How far improvement slid the boundary nodes over the surface, mean, mm: how much it moved
+    /// them off where mapping put them, a drift of correspondence (report.json improvement.boundary_slide).
+    double boundary_slide_mm = std::numeric_limits<double>::quiet_NaN();
     double time_s = std::numeric_limits<double>::quiet_NaN();         ///< sum of the run's stage timings, s
     std::string mirror;              ///< "x", "y", "z" or empty
     std::vector<std::string> missed; ///< verdict goals missed
