@@ -25,9 +25,7 @@ class BatchTest : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        dir_ = fs::temp_directory_path() /
-               ("hexmap_batch_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + std::to_string(::getpid()));
-        fs::remove_all(dir_);
+        dir_ = test::fresh_test_dir("hexmap_batch");
         fs::create_directories(dir_ / "bones");
         // A right bone (the bundled target) and its mirror image, a left one.
         fs::copy_file(ex("opensim_mobl_r_index_proximal.stl"), dir_ / "bones/right.stl");

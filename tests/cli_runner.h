@@ -1,5 +1,6 @@
 #pragma once
-// Runs the command-line tool as a user would, capturing its exit code and output.
+// Runs the command-line tool as a user would, capturing its exit code and output; a fresh
+// folder per test.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -7,6 +8,9 @@
 #include <string>
 
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
 
 namespace hexmap::test {
 
@@ -15,6 +19,18 @@ struct CliOutcome {
     std::string err; ///< standard error
     std::string out; ///< standard output
 };
+
+/// A fresh, empty folder in the temporary directory for the running test, named after it and
+/// this process (so that parallel runs do not share it).
+inline std::filesystem::path fresh_test_dir(const std::string& prefix)
+{
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const std::filesystem::path d = std::filesystem::temp_directory_path() /
+                                    (prefix + "_" + info->name() + "_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(d);
+    std::filesystem::create_directories(d);
+    return d;
+}
 
 inline std::string slurp(const std::filesystem::path& p)
 {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_runner.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/workflow/manifest.h"
 
@@ -18,10 +19,7 @@ class ManifestTest : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        dir_ = fs::temp_directory_path() /
-               ("hexmap_manifest_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + std::to_string(::getpid()));
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
+        dir_ = test::fresh_test_dir("hexmap_manifest");
     }
     void TearDown() override { fs::remove_all(dir_); }
     fs::path write(const std::string& text) const

@@ -295,6 +295,14 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
         rep["invocation"] = a.invocation;
     BlockStructure blocks;
     TriangleSurface tsurf, target;
+    auto read_failed = [&](RunStatus status, const std::string& why) {
+        out.status = status;
+        out.failed_stage = "read";
+        out.message = why + (earlier ? " (nothing written; the earlier results in " + a.outdir.string() +
+                                           " are left as they were)"
+                                     : std::string(" (nothing written)"));
+        return finish();
+    };
     report(progress, MessageKind::stage, "read");
     try {
         blocks = load_blocks(a.template_blocks, false, a.element_size, progress, &rep["template"]);
@@ -329,19 +337,9 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
             throw InvalidInput(a.template_surface.string() + text);
         }
     } catch (const IoError& e) {
-        out.status = RunStatus::unreadable_input;
-        out.failed_stage = "read";
-        out.message = std::string(e.what()) + (earlier ? " (nothing written; the earlier results in " +
-                                                             a.outdir.string() + " are left as they were)"
-                                                       : " (nothing written)");
-        return finish();
+        return read_failed(RunStatus::unreadable_input, e.what());
     } catch (const InvalidInput& e) {
-        out.status = RunStatus::invalid_input;
-        out.failed_stage = "read";
-        out.message = std::string(e.what()) + (earlier ? " (nothing written; the earlier results in " +
-                                                             a.outdir.string() + " are left as they were)"
-                                                       : " (nothing written)");
-        return finish();
+        return read_failed(RunStatus::invalid_input, e.what());
     }
 
     // With --force, the earlier result is cleared first, so that a failure cannot leave it
