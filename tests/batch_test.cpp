@@ -116,6 +116,45 @@ TEST_F(BatchTest, StartedAgainItRunsOnlyWhatChanged)
     // Other run options: every subject runs again.
     r = hexmap(batch_args(m, out, " --goal-min-sj 0.2"));
     EXPECT_NE(r.err.find("2 to run, 0 up to date"), std::string::npos) << r.err;
+    // A result that another run wrote since (the workflow, a run by hand) is not taken for batch's own.
+    std::ofstream(out / "subjects/right/exit_code") << "3\n";
+    r = hexmap(batch_args(m, out, " --goal-min-sj 0.2"));
+    EXPECT_NE(r.err.find("1 to run, 1 up to date"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("right: started"), std::string::npos) << r.err;
+    // Asked for: all again.
+    r = hexmap(batch_args(m, out, " --goal-min-sj 0.2") + " --rerun");
+    EXPECT_NE(r.err.find("2 to run, 0 up to date"), std::string::npos) << r.err;
+}
+
+TEST_F(BatchTest, RetriesFailedSubjectsOnlyWhenAskedAndTakesPerSubjectOptions)
+{
+    const fs::path m = dir_ / "cohort.csv", out = dir_ / "out";
+    std::ofstream(m) << "subject,surface,side,options\nright,bones/right.stl,right,--goal-min-sj 0.99\n"
+                        "absent,bones/absent.stl,right,\n";
+    auto r = hexmap(batch_args(m, out));
+    EXPECT_EQ(r.code, 9) << r.err;
+    // The subject's own options reach its run: the verdict's goal it asked for is missed.
+    EXPECT_EQ(exit_code(out / "subjects/right"), 7);
+    EXPECT_EQ(report(out / "subjects/right")["options"]["goal_min_sj"].get<double>(), 0.99);
+    r = hexmap(batch_args(m, out));
+    EXPECT_NE(r.err.find("0 to run, 2 up to date"), std::string::npos) << r.err;
+    r = hexmap(batch_args(m, out) + " --retry-failed");
+    EXPECT_NE(r.err.find("1 to run, 1 up to date"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("absent: started"), std::string::npos) << r.err;
+}
+
+TEST_F(BatchTest, RefusesRunOptionsThatBatchSetsItself)
+{
+    const fs::path out = dir_ / "out";
+    auto r = hexmap(batch_args(manifest("right,bones/right.stl,right\n"), out, " --output=elsewhere"));
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("--output=elsewhere is set by batch"), std::string::npos) << r.err;
+    const fs::path m = dir_ / "own.csv";
+    std::ofstream(m) << "subject,surface,options\nright,bones/right.stl,--mirror-target y\n";
+    r = hexmap(batch_args(m, out));
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("own.csv:2: options: --mirror-target is set by batch"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "subjects"));
 }
 
 TEST_F(BatchTest, KilledHalfWayAndStartedAgainItRedoesOnlyTheUnfinishedSubjects)
@@ -139,9 +178,13 @@ TEST_F(BatchTest, KilledHalfWayAndStartedAgainItRedoesOnlyTheUnfinishedSubjects)
     ::waitpid(pid, &status, 0);
     ASSERT_TRUE(fs::exists(out / "subjects/first/exit_code")) << test::slurp(dir_ / "killed.out");
     ASSERT_FALSE(fs::exists(out / "subjects/third/exit_code")) << "the batch ended before it was killed";
-    // The run it was in the middle of dies with it: give it a moment, then nothing is half-written.
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    // The run it was in the middle of dies with it (a run takes about a second here): nothing
+    // finishes behind the killed batch, no process is left writing into that subject's folder.
+    std::this_thread::sleep_for(std::chrono::seconds(4));
+    EXPECT_FALSE(fs::exists(out / "subjects/second/mesh.vtu")) << "the run went on without its batch";
     EXPECT_FALSE(fs::exists(out / "subjects/second/batch-stamp.json"));
+    // (The bracket keeps pgrep's own shell, whose command line holds the pattern, from matching.)
+    EXPECT_NE(std::system(("pgrep -f '" + (out / "subjects/[s]econd").string() + "' > /dev/null").c_str()), 0);
     const auto t_first = fs::last_write_time(out / "subjects/first/mesh.vtu");
 
     const auto r = hexmap(batch_args(m, out) + " -j 2");

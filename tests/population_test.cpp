@@ -183,7 +183,9 @@ TEST_F(PopulationTest, TableStatusesNumberingAndShapeModel)
     meshed("C", box_mesh(1.3), 0, true, "x"); // a left bone mirrored onto the right template
     meshed("D", box_mesh(1.0, 4), 0, true);   // another numbering
     failed("E", 6, "improvement", "3 elements stay inverted, the worst, with SJ -0.2");
-    failed("F", 3, "", "", "hexmap: [read]\nhexmap: error: /data/F.stl: truncated: 12 of 84 triangles\n");
+    // As `run` says it when it cannot read an input (it then writes no run-failed.json).
+    failed("F", 3, "", "", "hexmap: [read]\nhexmap: run failed at read: /data/F.stl: truncated: 12 of 84 triangles "
+                           "(nothing written)\n");
     missing("G");
     write_plan();
     PopulationOptions o;
@@ -221,7 +223,8 @@ TEST_F(PopulationTest, TableStatusesNumberingAndShapeModel)
     EXPECT_EQ(rows[4].at("reason"), "3 elements stay inverted, the worst, with SJ -0.2");
     EXPECT_NE(slurp(dir_ / "population.csv").find("\"3 elements stay inverted, the worst, with SJ -0.2\""),
               std::string::npos) << "a reason with commas is quoted";
-    EXPECT_EQ(rows[5].at("reason"), "/data/F.stl: truncated: 12 of 84 triangles") << "from run.log";
+    EXPECT_EQ(rows[5].at("reason"), "run failed at read: /data/F.stl: truncated: 12 of 84 triangles (nothing written)")
+        << "from run.log";
     EXPECT_EQ(rows[6].at("exit_code"), "");
     EXPECT_EQ(rows[6].at("nodes"), "");
 

@@ -152,7 +152,8 @@ def compare(reference, other, subjects, meshed, failing):
             if subprocess.run(["cmp", str(fa), str(fb)]).returncode != 0:
                 raise Failure(f"{fa} and {fb} differ")
             compared += 1
-        if s in failing and not (a / "run-failed.json").exists():
+        # A run that cannot read its inputs (exit 3, 4) writes nothing; later failures say why in run-failed.json.
+        if s in failing and failing[s] not in (3, 4) and not (a / "run-failed.json").exists():
             raise Failure(f"{a / 'run-failed.json'}: missing for a failed run")
     return compared
 

@@ -1,4 +1,5 @@
 // hexmap batch: every subject of a manifest with one template, then the population's outputs.
+#include <cerrno>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -27,9 +28,6 @@ int run_batch_command(BatchArgs& a, const Console& con)
     std::istringstream words(a.run_options);
     for (std::string w; words >> w;)
         a.o.run_options.push_back(w);
-    for (const std::string& w : a.o.run_options)
-        if (w == "-o" || w == "--output" || w == "--target" || w == "--template" || w == "--template-surface")
-            throw CommandError(usage_error, "--run-options must not set " + w + ": batch sets it per subject");
     if (a.plan_only) {
         const json plan = workflow::plan_batch(a.o);
         fs::create_directories(a.o.outdir);
@@ -57,11 +55,12 @@ int run_batch_command(BatchArgs& a, const Console& con)
             ::_exit(1);
         }
         int status = 0;
-        if (pid < 0 || ::waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-            std::cerr << "hexmap: error: the population's outputs could not be written (hexmap population "
-                      << a.o.outdir.string() << ")\n";
-            return internal_error;
+        pid_t waited = -1;
+        while (pid > 0 && (waited = ::waitpid(pid, &status, 0)) < 0 && errno == EINTR) {
         }
+        if (pid < 0 || waited < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+            con(MessageKind::warning, "the population's outputs could not be written (see above; `hexmap population " +
+                                          a.o.outdir.string() + "` writes them again from the subjects' results)");
     }
     return workflow::batch_exit_code(r);
 }

@@ -50,9 +50,13 @@ int run_blocks(const BlocksArgs& a, const Console& con)
                  std::to_string(v.cells_added) + " added for a manifold boundary, " + std::to_string(v.cells_dropped) +
                  " in separate pieces left out) + " + std::to_string(v.pillow_blocks) + " pillow blocks; elements of " + format_mm(v.element_size);
         if (v.attempts > 1) {
-            char shift[96];
-            std::snprintf(shift, sizeof shift, "; grid shifted by (%.1f, %.1f, %.1f) cube, %d grid(s) tried",
-                          v.grid_shift.x(), v.grid_shift.y(), v.grid_shift.z(), v.attempts);
+            // The grids tried are counted over every cube size; the kept one may be unshifted.
+            char shift[160];
+            if (v.grid_shift.squaredNorm() > 0)
+                std::snprintf(shift, sizeof shift, "; the kept grid shifted by (%.1f, %.1f, %.1f) cube, %d grids tried in all",
+                              v.grid_shift.x(), v.grid_shift.y(), v.grid_shift.z(), v.attempts);
+            else
+                std::snprintf(shift, sizeof shift, "; the kept grid not shifted, %d grids tried in all", v.attempts);
             detail += shift;
         }
         if (v.sizes_tried > 1)

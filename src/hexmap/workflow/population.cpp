@@ -19,6 +19,7 @@
 #include "hexmap/io/mesh_io.h"
 #include "hexmap/io/npy.h"
 #include "hexmap/render/svg_chart.h"
+#include "hexmap/workflow/report.h"
 
 namespace hexmap {
 
@@ -87,18 +88,6 @@ double number_at(const json& j, const std::string& path)
 int mirror_axis(const std::string& m)
 {
     return m == "x" ? 0 : m == "y" ? 1 : m == "z" ? 2 : -1;
-}
-
-/// The last line of a run's log naming an error (a run that failed reading its inputs leaves no
-/// run-failed.json), without the program's prefix.
-std::string error_from_log(const fs::path& log)
-{
-    std::istringstream in(slurp(log));
-    std::string line, found;
-    while (std::getline(in, line))
-        if (const auto p = line.find("error: "); p != std::string::npos)
-            found = line.substr(p + 7);
-    return found;
 }
 
 /// A subject's mesh brought to the template's side, with its own hash.
@@ -215,6 +204,10 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
         if (fs::exists(failed)) {
             try {
                 const json f = read_json(failed);
+                // Only the record of this run (one that failed reading writes none, and an
+                // earlier one may be left).
+                if (f.contains("exit_code") && f["exit_code"] != code)
+                    throw IoError(failed.string() + " is an earlier run's (exit code " + f["exit_code"].dump() + ")");
                 if (f.contains("failed_stage") && f["failed_stage"].is_string())
                     s.failed_stage = f["failed_stage"].get<std::string>();
                 if (f.contains("reason") && f["reason"].is_string())
@@ -224,7 +217,7 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
             }
         }
         if (s.reason.empty())
-            s.reason = error_from_log(s.outdir / "run.log");
+            s.reason = workflow::run_failure_line(s.outdir / "run.log");
         if (s.reason.empty())
             s.reason = "exit code " + std::to_string(code);
         return s;
@@ -367,8 +360,11 @@ std::string population_md(const fs::path& dir, const json& plan, const Populatio
           << num(s.min_sj, "%.3f") << " | " << num(s.max_edge_ratio, "%.1f") << " | " << num(s.fit_mean_mm, "%.3f")
           << " | " << num(s.fit_p99_mm, "%.3f") << " | " << num(s.boundary_slide_mm, "%.3f") << " | "
           << num(s.time_s, "%.1f") << " | " << s.mirror << " | ";
-        if (s.has_thumbnail)
-            m << "[picture](" << link(dir, s.outdir / "figures" / "b_mesh_scaled_jacobian.png") << ")";
+        if (s.has_thumbnail) {
+            // A thumbnail, linked to the full picture (HTML in Markdown, as viewers scale it).
+            const std::string png = link(dir, s.outdir / "figures" / "b_mesh_scaled_jacobian.png");
+            m << "<a href=\"" << png << "\"><img src=\"" << png << "\" width=\"160\"></a>";
+        }
         m << " |\n";
     }
     bool any = false;

@@ -132,6 +132,17 @@ json read_json(const fs::path& p)
     }
 }
 
+std::string run_failure_line(const fs::path& log)
+{
+    std::ifstream in(log);
+    std::string line, found;
+    while (std::getline(in, line))
+        for (const char* start : {"hexmap: run failed", "hexmap: error", "hexmap: internal error"})
+            if (line.rfind(start, 0) == 0)
+                found = line.substr(std::string("hexmap: ").size());
+    return found;
+}
+
 std::string format_mm(double v)
 {
     char b[32];

@@ -42,6 +42,10 @@ void write_json(const fs::path& p, const json& j);
 /// Reads a JSON file. \throw IoError naming the file when it cannot be read or parsed.
 json read_json(const fs::path& p);
 
+/// Why a run failed, from its log (the run's stderr): its last line that starts "hexmap: run
+/// failed", "hexmap: error" or "hexmap: internal error", without "hexmap: "; empty when none.
+std::string run_failure_line(const fs::path& log);
+
 /// A length for messages: one decimal ("8.0 mm"), three significant digits below 1 mm.
 std::string format_mm(double v);
 

@@ -7,6 +7,10 @@
 #include <fstream>
 #include <sstream>
 
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+
 #include <unistd.h>
 
 #include "hexmap/algorithms/meshing/block_topology.h"
@@ -291,8 +295,6 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
     json rep;
     rep["hexmap_version"] = hexmap::version;
     rep["units"] = "mm";
-    if (!a.invocation.empty())
-        rep["invocation"] = a.invocation;
     BlockStructure blocks;
     TriangleSurface tsurf, target;
     auto read_failed = [&](RunStatus status, const std::string& why) {
@@ -351,10 +353,17 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
     for (const char* f : result_files)
         fs::remove(a.outdir / f, ec);
     fs::remove_all(a.outdir / "figures", ec);
-    // Staging directories of runs that were killed are left-overs: clear them.
-    for (const auto& entry : fs::directory_iterator(a.outdir, ec))
-        if (entry.is_directory() && entry.path().filename().string().rfind(".hexmap-run-", 0) == 0)
+    // Staging directories of runs that were killed are left-overs: clear them (not those of
+    // runs still alive).
+    const std::string prefix = ".hexmap-run-";
+    for (const auto& entry : fs::directory_iterator(a.outdir, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (!entry.is_directory() || name.rfind(prefix, 0) != 0)
+            continue;
+        const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+        if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
             fs::remove_all(entry.path(), ec);
+    }
     const fs::path stage_dir = a.outdir / (".hexmap-run-" + std::to_string(::getpid()));
     fs::create_directories(stage_dir);
     struct Cleanup {

@@ -53,8 +53,6 @@ struct RunOptions {
     /// Draws the pictures into FigureFiles::output_dir; returns false (with a warning through
     /// progress) when it could not. Empty: no pictures.
     std::function<bool(const FigureFiles&)> figures;
-    /// How the command was given, for the report (e.g. the command line); may be empty.
-    std::string invocation;
 };
 
 /// How a run ended. exit_code() gives the tool's exit code for each.
