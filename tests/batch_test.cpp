@@ -215,5 +215,39 @@ TEST_F(BatchTest, BadManifestOrTemplateStopsBeforeAnythingRuns)
     EXPECT_FALSE(fs::exists(out));
 }
 
+
+// Options `run` would refuse are found before any subject runs, named by where they come from.
+TEST_F(BatchTest, RunOptionsRunWouldRefuseStopItBeforeAnythingRuns)
+{
+    const fs::path out = dir_ / "out";
+    auto r = hexmap(batch_args(manifest("right,bones/right.stl,right\n"), out, " --no-figure"));
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--run-options"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--no-figure"), std::string::npos) << r.err;
+    const fs::path m = dir_ / "own.csv";
+    std::ofstream(m) << "subject,surface,options\nright,bones/right.stl,\nleft,bones/left.stl,--elemnts 5000\n";
+    r = hexmap(batch_args(m, out));
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("own.csv:3: options of subject left"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "subjects"));
+}
+
+// --plan-only (what the workflow calls each time it starts, dry runs too) does not replace
+// another plan unless asked.
+TEST_F(BatchTest, PlanOnlyKeepsAnotherPlanUnlessForced)
+{
+    const fs::path m = manifest("right,bones/right.stl,right\nleft,bones/left.stl,left\n"), out = dir_ / "out";
+    ASSERT_EQ(hexmap(batch_args(m, out) + " --plan-only").code, 0);
+    const std::string first = test::slurp(out / "plan.json");
+    EXPECT_EQ(hexmap(batch_args(m, out) + " --plan-only").code, 0); // the same plan again
+    auto r = hexmap(batch_args(m, out, " --goal-min-sj 0.2") + " --plan-only");
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("plan.json: holds another plan"), std::string::npos) << r.err;
+    EXPECT_EQ(test::slurp(out / "plan.json"), first);
+    EXPECT_EQ(hexmap(batch_args(m, out, " --goal-min-sj 0.2") + " --plan-only --force").code, 0);
+    EXPECT_NE(test::slurp(out / "plan.json"), first);
+    EXPECT_FALSE(fs::exists(out / "subjects/right/mesh.vtu")); // nothing ran
+}
+
 } // namespace
 } // namespace hexmap

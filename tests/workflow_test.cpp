@@ -52,6 +52,15 @@ TEST_F(ManifestTest, ReadsColumnsInAnyOrderWithCommentsQuotesAndRelativePaths)
     EXPECT_EQ(r.subjects[2].mirror_axis, -1);
 }
 
+// Spreadsheets save "CSV UTF-8" with a byte-order mark before the header, and CRLF line ends.
+TEST_F(ManifestTest, ReadsASpreadsheetsByteOrderMarkAndLineEnds)
+{
+    const auto r = read_manifest(write("\xEF\xBB\xBFsubject,surface\r\nA,a.stl\r\n"));
+    ASSERT_EQ(r.subjects.size(), 1u);
+    EXPECT_EQ(r.subjects[0].subject, "A");
+    EXPECT_EQ(r.subjects[0].surface, dir_ / "a.stl");
+}
+
 TEST_F(ManifestTest, AnExplicitMirrorAxisWins)
 {
     workflow::ManifestOptions o;

@@ -66,6 +66,9 @@ void add_improve_command(CLI::App& app, const Console& con, std::vector<Command>
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_correspondence_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+/// What the `run` command would say of these arguments (without "run"), without running it:
+/// empty when they parse. Batch checks each subject's run with it before running any.
+std::string run_arguments_error(const std::vector<std::string>& args);
 void add_population_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "hexmap/core/errors.h"
 #include "hexmap/workflow/batch.h"
 
 namespace hexmap::cli {
@@ -17,7 +18,7 @@ namespace {
 struct BatchArgs {
     workflow::BatchOptions o;
     std::string template_side, mirror_axis = "x", run_options;
-    bool plan_only = false, no_population = false;
+    bool plan_only = false, no_population = false, force = false;
 };
 
 int run_batch_command(BatchArgs& a, const Console& con)
@@ -28,10 +29,31 @@ int run_batch_command(BatchArgs& a, const Console& con)
     std::istringstream words(a.run_options);
     for (std::string w; words >> w;)
         a.o.run_options.push_back(w);
+    const json plan = workflow::plan_batch(a.o);
+    // Options that `run` would refuse are found now, not once per subject when each runs.
+    for (const auto& s : plan["subjects"]) {
+        std::vector<std::string> args;
+        for (const auto& w : s["run"])
+            args.push_back(w.get<std::string>());
+        args.erase(args.begin()); // "run"
+        const std::string why = run_arguments_error(args);
+        if (why.empty())
+            continue;
+        std::vector<std::string> shared(args.begin(), args.begin() + 8); // the files, then batch's options
+        shared.insert(shared.end(), a.o.run_options.begin(), a.o.run_options.end());
+        if (!run_arguments_error(shared).empty())
+            throw CommandError(usage_error, "--run-options \"" + a.run_options + "\": " + why);
+        throw CommandError(usage_error, a.o.manifest.string() + ":" + std::to_string(s["manifest_line"].get<int>()) +
+                                            ": options of subject " + s["subject"].get<std::string>() + ": " + why);
+    }
     if (a.plan_only) {
-        const json plan = workflow::plan_batch(a.o);
+        // The plan is a record of what ran: another one replaces it only when asked.
+        const fs::path p = a.o.outdir / "plan.json";
+        if (fs::exists(p) && !a.force && read_json(p) != plan)
+            throw IoError(p.string() + ": holds another plan (another manifest, template or options); use --force "
+                                       "to replace it");
         fs::create_directories(a.o.outdir);
-        write_json(a.o.outdir / "plan.json", plan);
+        write_json(p, plan);
         if (!con.quiet)
             std::printf("wrote %s (%zu subjects)\n", (a.o.outdir / "plan.json").string().c_str(),
                         plan["subjects"].size());
@@ -50,8 +72,9 @@ int run_batch_command(BatchArgs& a, const Console& con)
         const pid_t pid = ::fork();
         if (pid == 0) {
             const std::string self = a.o.executable.string(), dir = a.o.outdir.string();
-            const char* argv[] = {self.c_str(), "population", dir.c_str(), "--force", nullptr};
-            ::execv(argv[0], const_cast<char* const*>(argv));
+            const char* loud[] = {self.c_str(), "population", dir.c_str(), "--force", nullptr};
+            const char* quiet[] = {self.c_str(), "-q", "population", dir.c_str(), "--force", nullptr};
+            ::execv(loud[0], const_cast<char* const*>(con.quiet ? quiet : loud));
             ::_exit(1);
         }
         int status = 0;
@@ -93,6 +116,7 @@ void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& 
     c->add_flag("--rerun", a->o.rerun, "run every subject again, even those whose results are up to date");
     c->add_flag("--retry-failed", a->o.retry_failed, "run again the subjects that failed (others up to date are kept)");
     c->add_flag("--no-population", a->no_population, "skip the population's outputs (hexmap population DIR)");
+    c->add_flag("-f,--force", a->force, "with --plan-only: replace a plan.json that holds another plan");
     out.push_back({c, [a, &con] { return run_batch_command(*a, con); }});
 }
 

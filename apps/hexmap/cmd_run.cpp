@@ -155,6 +155,23 @@ int run_run(const RunArgs& a, const Console& con)
 
 } // namespace
 
+std::string run_arguments_error(const std::vector<std::string>& args)
+{
+    CLI::App app;
+    const Console quiet{true};
+    std::vector<Command> commands;
+    add_run_command(app, quiet, commands);
+    std::vector<std::string> reversed = {"run"};
+    reversed.insert(reversed.end(), args.begin(), args.end());
+    std::reverse(reversed.begin(), reversed.end());
+    try {
+        app.parse(reversed);
+    } catch (const CLI::ParseError& e) {
+        return e.what();
+    }
+    return {};
+}
+
 void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& out)
 {
     auto a = std::make_shared<RunArgs>();

@@ -161,6 +161,7 @@ json plan_batch(const BatchOptions& o)
         // A subject runs again only when its results are out of date: replacing them is meant.
         run.emplace_back("--force");
         plan["subjects"].push_back({{"subject", e.subject},
+                                    {"manifest_line", e.line},
                                     {"surface", e.surface.string()},
                                     {"side", e.side.empty() ? json(nullptr) : json(e.side)},
                                     {"mirror", e.mirror_axis < 0 ? json(nullptr) : json(axis_names[e.mirror_axis])},
@@ -234,6 +235,8 @@ BatchResult run_batch(const BatchOptions& o, const ProgressCallback& progress)
     const auto started = Clock::now();
     const json plan = plan_batch(o);
     const fs::path outdir = plan["outdir"].get<std::string>();
+    if (fs::exists(outdir) && !fs::is_directory(outdir))
+        throw IoError(outdir.string() + ": not a directory (the batch's output directory)");
     std::error_code ec;
     fs::create_directories(outdir / "subjects", ec);
     if (ec)
@@ -259,6 +262,10 @@ BatchResult run_batch(const BatchOptions& o, const ProgressCallback& progress)
         const fs::path dir = s["outdir"].get<std::string>();
         json sums = inputs;
         sums["surface"] = checksum_or_missing(s["surface"].get<std::string>());
+        if (sums["surface"] == "unreadable")
+            report(progress, MessageKind::warning,
+                   b.subject + ": " + s["surface"].get<std::string>() +
+                       " cannot be read; that subject will fail (exit 3), the others go on");
         stamps[i] = {{"hexmap_version", hexmap::version}, {"run", s["run"]}, {"checksums", sums}};
         bool up_to_date = false;
         if (!o.rerun && fs::exists(dir / "batch-stamp.json") && fs::exists(dir / "exit_code")) {

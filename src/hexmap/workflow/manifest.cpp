@@ -71,6 +71,8 @@ Manifest read_manifest(const fs::path& file, const ManifestOptions& options)
     std::set<std::string> seen;
     while (std::getline(in, line)) {
         ++number;
+        if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0)
+            line.erase(0, 3); // the byte-order mark spreadsheets put before UTF-8 text
         const std::string where = file.string() + ":" + std::to_string(number);
         const auto first = line.find_first_not_of(" \t\r");
         if (first == std::string::npos || line[first] == '#')

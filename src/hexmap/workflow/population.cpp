@@ -175,10 +175,8 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
     }
     // The subject's folder inside DIR, so that a moved or copied DIR reads its own results; the
     // plan's path when that folder is absent.
+    // This directory's own results only (the plan's paths may be those of a folder it was copied from).
     s.outdir = dir / "subjects" / s.subject;
-    if (!fs::is_directory(s.outdir) && entry.contains("outdir") && entry["outdir"].is_string() &&
-        fs::is_directory(entry["outdir"].get<std::string>()))
-        s.outdir = entry["outdir"].get<std::string>();
 
     const fs::path code_file = s.outdir / "exit_code";
     if (!fs::exists(code_file)) {
@@ -218,6 +216,10 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
         }
         if (s.reason.empty())
             s.reason = workflow::run_failure_line(s.outdir / "run.log");
+        // "run failed at read: ...": the stage is named there.
+        const std::string at = "run failed at ";
+        if (s.failed_stage.empty() && s.reason.rfind(at, 0) == 0)
+            s.failed_stage = s.reason.substr(at.size(), s.reason.find(':') - at.size());
         if (s.reason.empty())
             s.reason = "exit code " + std::to_string(code);
         return s;

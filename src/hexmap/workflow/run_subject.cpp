@@ -83,9 +83,13 @@ std::vector<std::string> judge(const PipelineResult& r, const RunGoals& g)
                       by_area.mean, format_mm(g.fit_mean).c_str());
         missed.emplace_back(text);
     }
-    if (by_area.p99 > g.fit_p99)
-        missed.push_back("99% of the surface, by area, is within " + format_mm(by_area.p99) + " of the mesh (goal " +
-                         format_mm(g.fit_p99) + "): the mesh misses part of the bone");
+    if (by_area.p99 > g.fit_p99) {
+        std::snprintf(text, sizeof text,
+                      "99%% of the surface, by area, is within %.3f mm of the mesh (goal %.3g mm): the mesh misses "
+                      "part of the bone",
+                      by_area.p99, g.fit_p99);
+        missed.emplace_back(text);
+    }
     // A nearly collapsed element (an edge of 0.02 mm beside 4 mm ones) has a fine scaled
     // Jacobian and is still useless for FE.
     if (q.max_edge_ratio > g.max_edge_ratio) {
