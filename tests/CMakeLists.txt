@@ -49,3 +49,9 @@ add_test(NAME slow.snakemake_workflow
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/snakemake_test.py --hexmap $<TARGET_FILE:hexmap_cli>
           --work ${CMAKE_CURRENT_BINARY_DIR}/snakemake_test --cohort quick)
 set_tests_properties(slow.snakemake_workflow PROPERTIES LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 1200)
+
+# The install rule puts the tool at PREFIX/bin/hexmap, and it runs from there.
+add_test(NAME install_puts_the_tool_in_bin
+  COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/install_test' && \
+${CMAKE_COMMAND} --install '${PROJECT_BINARY_DIR}' --prefix '${CMAKE_CURRENT_BINARY_DIR}/install_test' > /dev/null && \
+'${CMAKE_CURRENT_BINARY_DIR}/install_test/bin/hexmap' --version")
