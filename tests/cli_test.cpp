@@ -436,6 +436,7 @@ TEST_F(CliTest, RunFaultsHaveTheirOwnCodesAndLeaveNoResult)
     const Fault faults[] = {
         {"truncated", truncated_stl().string(), 3, "truncated", false},
         {"mistyped", (dir_ / "no_such_bone.stl").string(), 3, "no_such_bone.stl", false},
+        {"folder", test::example_dir().string(), 3, "is a directory, not a surface file", false},
         {"metres", metres.string(), 5, "smaller", true},
     };
     for (const Fault& f : faults) {

@@ -368,6 +368,9 @@ TriangleSurface parse_surface(std::string_view bytes, std::string_view format, c
 TriangleSurface read_surface(const std::filesystem::path& path)
 {
     const std::string name = path.string();
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        detail::fail(name, "is a directory, not a surface file");
     const std::string ext = extension_of(path);
     if (ext == "vtp") {
         TriangleSurface s = detail::read_vtp(path);
@@ -439,6 +442,9 @@ HexGrid parse_legacy_hex_grid(std::string_view bytes, const std::string& name)
 HexGrid read_hex_grid(const std::filesystem::path& path)
 {
     const std::string name = path.string();
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        detail::fail(name, "is a directory, not a block or mesh file");
     const std::string ext = extension_of(path);
     if (ext == "vtk")
         return parse_legacy_hex_grid(detail::read_file(path), name);
