@@ -33,7 +33,9 @@ demo: configure
 	cmake --build $(BUILD) -j $(JOBS) --target hexmap_cli
 	$(BUILD)/hexmap run --template $(EXAMPLE)/1P_4Box_Gaus05Hypercube.vtk \
 	  --template-surface $(EXAMPLE)/iafemesh_1P-SC05030303R_hexmesh_boundary.stl \
-	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 5000 -o $(DEMO_OUT) --force
+	  --target $(EXAMPLE)/opensim_mobl_r_index_proximal.stl --elements 5000 -o $(DEMO_OUT) --force \
+	  || { rc=$$?; [ $$rc -eq 7 ] && echo "(exit 7: a valid mesh, some goal of the verdict missed; see $(DEMO_OUT)/report.md)" \
+	       || exit $$rc; }
 	@echo "Outputs in $(DEMO_OUT)/: blocks.vtk (mapped building blocks), mesh.vtu (ParaView), mesh.inp"
 	@echo "(Abaqus/CalculiX), report.md and report.json (every figure), figures/ (pictures)."
 
