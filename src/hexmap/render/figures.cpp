@@ -405,7 +405,8 @@ void render_shape_mode(const std::filesystem::path& png, const HexMesh& mesh, co
         a->SetMapper(m);
         auto ren = vtkSmartPointer<vtkRenderer>::New();
         ren->SetBackground(1, 1, 1);
-        ren->SetViewport(k / 3.0, 0, (k + 1) / 3.0, 1);
+        // Three bones side by side, the colour bar in a strip of its own at the right.
+        ren->SetViewport(0.3 * k, 0, 0.3 * (k + 1), 1);
         ren->AddActor(a);
         title(ren, k == 0 ? name + ": " + labels[k] : labels[k]);
         renderers.push_back(ren);
@@ -423,13 +424,17 @@ void render_shape_mode(const std::filesystem::path& png, const HexMesh& mesh, co
     bar->SetNumberOfLabels(5);
     bar->GetTitleTextProperty()->SetColor(0.1, 0.1, 0.1);
     bar->GetLabelTextProperty()->SetColor(0.1, 0.1, 0.1);
-    bar->SetPosition(0.8, 0.1);
-    bar->SetWidth(0.18);
+    bar->SetPosition(0.1, 0.1);
+    bar->SetWidth(0.8);
     bar->SetHeight(0.75);
-    renderers[2]->AddActor2D(bar);
+    vtkNew<vtkRenderer> strip;
+    strip->SetBackground(1, 1, 1);
+    strip->SetViewport(0.9, 0, 1, 1);
+    strip->AddActor2D(bar);
     auto w = window_for(renderers[1], options);
     w->AddRenderer(renderers[0]);
     w->AddRenderer(renderers[2]);
+    w->AddRenderer(strip);
     write_png(png, w);
 }
 
