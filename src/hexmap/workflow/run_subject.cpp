@@ -348,40 +348,38 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
         return read_failed(RunStatus::invalid_input, e.what());
     }
 
-    // With --force, the earlier result is cleared first, so that a failure cannot leave it
-    // looking like this run's.
-    std::error_code ec;
-    fs::create_directories(a.outdir, ec);
-    if (ec || !fs::is_directory(a.outdir))
-        throw IoError(a.outdir.string() + ": cannot create the output directory: " + ec.message());
-    for (const char* f : result_files)
-        fs::remove(a.outdir / f, ec);
-    fs::remove_all(a.outdir / "figures", ec);
-    // Staging directories of runs that were killed are left-overs: clear them (not those of
-    // runs still alive).
-    const std::string prefix = ".hexmap-run-";
-    for (const auto& entry : fs::directory_iterator(a.outdir, ec)) {
-        const std::string name = entry.path().filename().string();
-        if (!entry.is_directory() || name.rfind(prefix, 0) != 0)
-            continue;
-        const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
-        if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
-            fs::remove_all(entry.path(), ec);
-    }
-    const fs::path stage_dir = a.outdir / (".hexmap-run-" + std::to_string(::getpid()));
-    fs::create_directories(stage_dir);
-    struct Cleanup {
-        fs::path dir;
-        ~Cleanup()
-        {
-            std::error_code e;
-            fs::remove_all(dir, e);
+    // The output directory is touched only when this run has something to write: a run
+    // interrupted on its way leaves it as it was. Then the earlier result is cleared first, so
+    // that a failure cannot leave it looking like this run's.
+    bool prepared = false;
+    auto prepare_outdir = [&] {
+        if (prepared)
+            return;
+        prepared = true;
+        std::error_code ec;
+        fs::create_directories(a.outdir, ec);
+        if (ec || !fs::is_directory(a.outdir))
+            throw IoError(a.outdir.string() + ": cannot create the output directory: " + ec.message());
+        for (const char* f : result_files)
+            fs::remove(a.outdir / f, ec);
+        fs::remove_all(a.outdir / "figures", ec);
+        // Staging directories of runs that were killed are left-overs: clear them (not those of
+        // runs still alive).
+        const std::string prefix = ".hexmap-run-";
+        for (const auto& entry : fs::directory_iterator(a.outdir, ec)) {
+            const std::string name = entry.path().filename().string();
+            if (!entry.is_directory() || name.rfind(prefix, 0) != 0)
+                continue;
+            const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+            if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
+                fs::remove_all(entry.path(), ec);
         }
-    } cleanup{stage_dir};
+    };
 
     const TriangleSurface* mirrored_from = &target;
     auto fail = [&](RunStatus status, const std::string& stage, const std::string& why,
                     const json& details = json::object(), const std::string& kept = std::string()) -> RunOutcome {
+        prepare_outdir();
         out.status = status;
         out.failed_stage = stage;
         json j = {{"hexmap_version", hexmap::version},
@@ -450,6 +448,7 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
         const json worst = inverted_blocks_json(fb, count);
         std::string kept;
         if (a.keep_failed && !fb.blocks.empty()) {
+            prepare_outdir();
             io::write_blocks(a.outdir / "failed-blocks.vtk", fb);
             kept = "wrote " + (a.outdir / "failed-blocks.vtk").string() + " for inspection";
         }
@@ -467,6 +466,7 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
                                 {"inverted_after", r.improvement.untangling.inverted_after}}}};
         std::string kept;
         if (a.keep_failed) {
+            prepare_outdir();
             io::write_blocks(a.outdir / "failed-blocks.vtk", r.map.blocks);
             io::write_hex_mesh(a.outdir / "failed-mesh.vtu", r.mesh.mesh);
             kept = "wrote " + (a.outdir / "failed-mesh.vtu").string() + " and failed-blocks.vtk for inspection, " +
@@ -550,6 +550,17 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
     rep["exit_code"] = exit_code(out.status);
 
     report(progress, MessageKind::stage, "write");
+    prepare_outdir();
+    const fs::path stage_dir = a.outdir / (".hexmap-run-" + std::to_string(::getpid()));
+    fs::create_directories(stage_dir);
+    struct Cleanup {
+        fs::path dir;
+        ~Cleanup()
+        {
+            std::error_code e;
+            fs::remove_all(dir, e);
+        }
+    } cleanup{stage_dir};
     r.map.blocks.surface_checksum.clear(); // the mapped blocks lie on the target, not on the template's surface
     io::write_blocks(stage_dir / "blocks.vtk", r.map.blocks);
     io::MeshWriteOptions wo;
