@@ -178,17 +178,33 @@ TEST_F(BatchTest, KilledHalfWayAndStartedAgainItRedoesOnlyTheUnfinishedSubjects)
     ::waitpid(pid, &status, 0);
     ASSERT_TRUE(fs::exists(out / "subjects/first/exit_code")) << test::slurp(dir_ / "killed.out");
     ASSERT_FALSE(fs::exists(out / "subjects/third/exit_code")) << "the batch ended before it was killed";
-    // The run it was in the middle of dies with it (a run takes about a second here): nothing
-    // finishes behind the killed batch, no process is left writing into that subject's folder.
+    // Which subjects it had finished (on a busy machine, the second may be one of them), and
+    // which had no mesh yet.
+    std::vector<std::string> unfinished, meshless;
+    for (const char* s : {"first", "second", "third"}) {
+        if (!fs::exists(out / "subjects" / s / "exit_code"))
+            unfinished.emplace_back(s);
+        if (!fs::exists(out / "subjects" / s / "mesh.vtu"))
+            meshless.emplace_back(s);
+    }
+    // The run it was in the middle of dies with it (a run takes about a second here): no mesh
+    // appears behind the killed batch, no process is left writing into a subject's folder.
     std::this_thread::sleep_for(std::chrono::seconds(4));
-    EXPECT_FALSE(fs::exists(out / "subjects/second/mesh.vtu")) << "the run went on without its batch";
-    EXPECT_FALSE(fs::exists(out / "subjects/second/batch-stamp.json"));
-    // (The bracket keeps pgrep's own shell, whose command line holds the pattern, from matching.)
-    EXPECT_NE(std::system(("pgrep -f '" + (out / "subjects/[s]econd").string() + "' > /dev/null").c_str()), 0);
+    for (const std::string& s : meshless)
+        EXPECT_FALSE(fs::exists(out / "subjects" / s / "mesh.vtu")) << s << ": the run went on without its batch";
+    for (const std::string& s : unfinished) {
+        EXPECT_FALSE(fs::exists(out / "subjects" / s / "batch-stamp.json")) << s;
+        // (The bracket keeps pgrep's own shell, whose command line holds the pattern, from matching.)
+        const std::string pattern = (out / "subjects").string() + "/[" + s.substr(0, 1) + "]" + s.substr(1);
+        EXPECT_NE(std::system(("pgrep -f '" + pattern + "' > /dev/null").c_str()), 0) << s;
+    }
     const auto t_first = fs::last_write_time(out / "subjects/first/mesh.vtu");
 
     const auto r = hexmap(batch_args(m, out) + " -j 2");
-    EXPECT_NE(r.err.find("2 to run, 1 up to date"), std::string::npos) << r.err;
+    const std::size_t finished = 3 - unfinished.size();
+    EXPECT_NE(r.err.find(std::to_string(unfinished.size()) + " to run, " + std::to_string(finished) + " up to date"),
+              std::string::npos)
+        << r.err;
     EXPECT_NE(r.err.find("first: up to date"), std::string::npos) << r.err;
     EXPECT_EQ(fs::last_write_time(out / "subjects/first/mesh.vtu"), t_first);
     for (const char* s : {"first", "second", "third"}) {
