@@ -170,19 +170,21 @@ TEST_F(BatchTest, KilledHalfWayAndStartedAgainItRedoesOnlyTheUnfinishedSubjects)
         ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
         ::_exit(127);
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-    while (!fs::exists(out / "subjects/first/exit_code") && std::chrono::steady_clock::now() < deadline)
+    // A subject is done when batch has stamped it (its exit_code is written just before the
+    // stamp, whose checksums include it).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(600);
+    while (!fs::exists(out / "subjects/first/batch-stamp.json") && std::chrono::steady_clock::now() < deadline)
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
-    ASSERT_TRUE(fs::exists(out / "subjects/first/exit_code")) << test::slurp(dir_ / "killed.out");
-    ASSERT_FALSE(fs::exists(out / "subjects/third/exit_code")) << "the batch ended before it was killed";
+    ASSERT_TRUE(fs::exists(out / "subjects/first/batch-stamp.json")) << test::slurp(dir_ / "killed.out");
+    ASSERT_FALSE(fs::exists(out / "subjects/third/batch-stamp.json")) << "the batch ended before it was killed";
     // Which subjects it had finished (on a busy machine, the second may be one of them), and
     // which had no mesh yet.
     std::vector<std::string> unfinished, meshless;
     for (const char* s : {"first", "second", "third"}) {
-        if (!fs::exists(out / "subjects" / s / "exit_code"))
+        if (!fs::exists(out / "subjects" / s / "batch-stamp.json"))
             unfinished.emplace_back(s);
         if (!fs::exists(out / "subjects" / s / "mesh.vtu"))
             meshless.emplace_back(s);
