@@ -635,21 +635,23 @@ TEST_F(CliTest, SlowRunWithAMirroredTarget)
 
 TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
 {
-    const fs::path out = dir_ / "t.vtk";
-    const Outcome r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel --block-size 400 -o " +
-                             out.string());
-    // One cube inside the bone and its pillow layer cannot take the bone's shape.
-    EXPECT_EQ(r.code, 6) << r.err;
-    EXPECT_NE(r.err.find("inverted block"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("nothing written"), std::string::npos) << r.err;
+    // A ring in cubes larger than its hole: the one cube at the centre lies in the hole, none
+    // has its centre inside the ring's tube.
+    const fs::path ring = dir_ / "ring.stl", out = dir_ / "t.vtk";
+    io::write_stl(ring, test::make_torus(30, 4, 64, 32));
+    const Outcome r = hexmap("blocks " + ring.string() + " --kind voxel --block-size 25 -o " + out.string());
+    EXPECT_EQ(r.code, 4) << r.err;
+    EXPECT_NE(r.err.find("no cube of 25"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("use a smaller block size"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out));
 }
 
-// A run whose mesh keeps inverted elements (a torus's template forced onto a ball) exits 6 and
-// leaves no result; run-failed.json says where the worst elements are, and --keep-failed adds
-// the mesh under a name that is not a result. The first round of improvement leaves so many
-// inverted that the others are skipped, and the message says the template does not fit.
-// (Should this case ever pass, the test needs another failing one.)
+// A run whose template cannot take the bone's shape (a torus's template forced onto a ball)
+// exits 6 and leaves no result; run-failed.json says at which stage and where the worst elements
+// or blocks are, and --keep-failed adds what failed under a name that is not a result. (With the
+// morph of today the hole's blocks invert in mapping; with earlier ones the elements stayed
+// inverted after improvement, which gave up after its first round. Either is a failure of the
+// kind this test is about, and the report must say which.)
 TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
 {
     const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
@@ -661,27 +663,33 @@ TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
                             " --target " + ball.string() + " -o " + out.string() + " --no-figures --max-misfit 100";
     r = hexmap(run);
     ASSERT_EQ(r.code, 6) << r.err;
-    EXPECT_NE(r.err.find("still inverted after improvement"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("the template does not fit this bone well enough"), std::string::npos) << r.err;
-    for (const char* f : {"mesh.vtu", "mesh.inp", "report.json", "report.md", "blocks.vtk", "failed-mesh.vtu"})
+    for (const char* f : {"mesh.vtu", "mesh.inp", "report.json", "report.md", "blocks.vtk", "failed-mesh.vtu",
+                          "failed-blocks.vtk"})
         EXPECT_FALSE(fs::exists(out / f)) << f;
     nlohmann::json failed;
     std::ifstream(out / "run-failed.json") >> failed;
-    EXPECT_EQ(failed["failed_stage"], "improvement");
-    EXPECT_EQ(failed["gave_up_after_first_round"], true) << failed.dump();
-    const auto& worst = failed["quality_improved"]["worst"];
-    ASSERT_FALSE(worst.empty());
+    const std::string stage = failed["failed_stage"].get<std::string>();
+    ASSERT_TRUE(stage == "mapping" || stage == "improvement") << failed.dump();
+    EXPECT_NE(r.err.find("run failed at " + stage), std::string::npos) << r.err;
+    const nlohmann::json& worst =
+        stage == "mapping" ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
+    ASSERT_FALSE(worst.empty()) << failed.dump();
     EXPECT_LE(worst[0]["scaled_jacobian"].get<double>(), 0.0);
     EXPECT_EQ(worst[0]["centroid_mm"].size(), 3u);
-    const auto inverted = failed["quality_improved"]["sj_le_0"]["count"].get<std::size_t>();
-    EXPECT_GT(inverted, 0u);
+    if (stage == "improvement") {
+        EXPECT_NE(r.err.find("the template does not fit this bone well enough"), std::string::npos) << r.err;
+        EXPECT_EQ(failed["gave_up_after_first_round"], true) << failed.dump();
+    }
 
     r = hexmap(run + " --force --keep-failed");
     ASSERT_EQ(r.code, 6) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
     EXPECT_TRUE(fs::exists(out / "failed-blocks.vtk"));
-    const HexMesh kept = io::read_hex_mesh(out / "failed-mesh.vtu");
-    EXPECT_EQ(summarize_quality(kept).sj_nonpositive.count, inverted);
+    if (stage == "improvement") {
+        const HexMesh kept = io::read_hex_mesh(out / "failed-mesh.vtu");
+        EXPECT_EQ(summarize_quality(kept).sj_nonpositive.count,
+                  failed["quality_improved"]["sj_le_0"]["count"].get<std::size_t>());
+    }
 }
 
 // A voxel template of a C5 vertebra run onto the C4 of the same person: a valid mesh (the

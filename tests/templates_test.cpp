@@ -288,6 +288,25 @@ TEST(MorphTest, SphereOntoEllipsoidCarriesTheBlocksWithoutFolding)
     EXPECT_EQ(r.samples.size(), sphere.points.size());
 }
 
+// A template already on its bone stays where it is: the pulls between the surfaces' samples
+// (far apart at the coarse levels, on a surface curved between them) must not drag it along.
+TEST(MorphTest, SurfaceOntoItselfStaysPut)
+{
+    TriangleSurface bone = io::read_surface(test::example_dir() / "opensim_mobl_r_index_proximal.stl");
+    prepare_surface(bone, "bone");
+    const SurfaceIndex index(bone);
+    std::vector<Vec3> carried = bone.points;
+    MorphOptions o;
+    o.max_points = 400; // fewer than the bone's vertices, so the surfaces' samples differ
+    ASSERT_GT(bone.points.size(), 2u * static_cast<size_t>(o.max_points));
+    const MorphResult r = morph_onto(bone.points, index, carried, nullptr, o);
+    double moved = 0;
+    for (size_t i = 0; i < carried.size(); ++i)
+        moved = std::max(moved, (carried[i] - bone.points[i]).norm());
+    EXPECT_LT(moved, 1e-3 * index.diagonal()) << "a point moved by " << moved << " mm";
+    EXPECT_LT(r.rms_after, 1e-3 * index.diagonal());
+}
+
 TEST(MorphTest, RejectsBadOptions)
 {
     const TriangleSurface s = test::make_ellipsoid(20, 20, 20);

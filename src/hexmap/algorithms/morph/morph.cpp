@@ -39,18 +39,35 @@ double two_way_rms(const std::vector<Vec3>& s, const SurfaceIndex& target, const
     return std::sqrt(sum / static_cast<double>(s.size() + t.size()));
 }
 
-/// The pull on each sample of `s` (indexed by `si`): half towards its closest target point, half the mean offset of
-/// the target samples that have it as their nearest sample (when there are any).
+/// Unit normals of the target's surface at its points `t` (of a triangle they lie on).
+std::vector<Vec3> normals_at(const std::vector<Vec3>& t, const SurfaceIndex& target)
+{
+    std::vector<Vec3> n(t.size());
+    tbb::parallel_for(size_t(0), t.size(), [&](size_t i) {
+        n[i] = target.triangle_unit_normal(target.closest_point(t[i]).triangle);
+    });
+    return n;
+}
+
+/// The pull on each sample of `s` (indexed by `si`): half towards its closest target point, half
+/// the mean offset, along the target's normal, of the target points `t` (normals `tn`) whose
+/// nearest point of the dense source `dense` (indexed by `di`) is nearest to that sample (when
+/// there are any). The offsets are taken between the dense sets, whatever the level's sampling:
+/// between sparse samples of one curved surface they would be as large as the surface's sag over
+/// the spacing, and would drag the template off a target it already lies on. Only their normal
+/// part says how far apart the surfaces are; the tangential part is the spacing of the points.
 std::vector<Vec3> pulls(const std::vector<Vec3>& s, const PointIndex& si, const SurfaceIndex& target,
-                        const std::vector<Vec3>& t)
+                        const std::vector<Vec3>& t, const std::vector<Vec3>& tn, const std::vector<Vec3>& dense,
+                        const PointIndex& di)
 {
     std::vector<Vec3> forward(s.size());
     tbb::parallel_for(size_t(0), s.size(), [&](size_t j) { forward[j] = target.closest_point(s[j]).point - s[j]; });
     std::vector<Vec3> back(s.size(), Vec3::Zero());
     std::vector<int> count(s.size(), 0);
-    for (const Vec3& q : t) {
-        const auto j = static_cast<size_t>(si.nearest(q));
-        back[j] += q - s[j];
+    for (size_t l = 0; l < t.size(); ++l) {
+        const Vec3& p = dense[static_cast<size_t>(di.nearest(t[l]))];
+        const auto j = static_cast<size_t>(si.nearest(p));
+        back[j] += (t[l] - p).dot(tn[l]) * tn[l];
         ++count[j];
     }
     for (size_t j = 0; j < s.size(); ++j)
@@ -74,6 +91,7 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
     source = strided(source_points, static_cast<size_t>(o.max_points));
     const double diag = target.diagonal();
     const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(o.max_points));
+    const std::vector<Vec3> t_normals = normals_at(t_all, target);
     r.rms_before = two_way_rms(source, target, t_all);
     double block_min = blocks ? min_scaled_jacobian(carried, *blocks) : 1.0;
     // Blocks may not get worse than this: the option, or half the start for blocks that start
@@ -87,13 +105,13 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
         // Fewer samples at the coarse levels: about the same number within one kernel.
         const double keep = std::pow(o.final_width * diag / sigma, 2.0);
         const auto m = static_cast<size_t>(std::clamp(keep * o.max_points, 10.0, static_cast<double>(o.max_points)));
-        const std::vector<Vec3> t = strided(target.surface().points, m);
         report(progress, MessageKind::info, "morph: level " + std::to_string(level + 1) + "/" + std::to_string(o.levels) +
                                                 ", kernel width " + std::to_string(sigma) + " mm");
         for (int it = 0; it < o.iterations; ++it) {
             const std::vector<Vec3> s = strided(source, m);
             const PointIndex si(s);
-            const std::vector<Vec3> pull = pulls(s, si, target, t);
+            const PointIndex di(source);
+            const std::vector<Vec3> pull = pulls(s, si, target, t_all, t_normals, source, di);
             const double radius = 3.0 * sigma, inv = 1.0 / (2 * sigma * sigma);
             auto field = [&](const Vec3& x) {
                 auto near = si.within(x, radius);
