@@ -47,6 +47,7 @@ test-slow: build
 
 bench: build
 	$(BUILD)/bench/hexmap_bench
+	$(BUILD)/bench/hexmap_bench_correspondence
 
 clean:
 	rm -rf $(BUILD)
