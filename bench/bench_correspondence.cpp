@@ -13,7 +13,9 @@
 //     baseline of `hexmap correspondence --baseline`);
 //   - a synthetic pair: the mean and its copy scaled by 1.1 about its centroid (the truth a
 //     similarity; the registration should then be exact: what remains is its own error).
-// Figures: mean / 95% / max over the template's vertices, and seconds per instance.
+// Figures: mean / 95% / max over the template's vertices, and seconds per instance. (The blocks
+// of `run` are mapped by another non-rigid step, morph_onto, and meshed; `hexmap correspondence`
+// measures what `run` gives.)
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -42,8 +44,9 @@ TriangleSurface load(const fs::path& p)
     return s;
 }
 
-/// Where `points` of `templ` land on `subject`: registered (ICP, `mode`), then by the non-rigid
-/// surface registration unless `rigid_only`, then onto the subject's closest point.
+/// Where `points` of `templ` land on `subject`: registered (ICP, `mode`), then, with `nonrigid`,
+/// by the non-rigid surface registration (register_surface_nonrigid, the field of `run
+/// --placement carried`), then onto the subject's closest point.
 std::vector<Vec3> carry(const TriangleSurface& templ, const std::vector<Vec3>& points, const TriangleSurface& subject,
                         RegistrationMode mode, bool nonrigid)
 {
@@ -117,16 +120,21 @@ int main()
         p = c + 1.1 * (p - c);
     instances.emplace_back("mean -> mean scaled by 1.1 (truth: a similarity)", scaled);
 
+    // The template's points on the mean, once.
+    const auto fa = carry(iafemesh, iafemesh.points, mean, RegistrationMode::affine, true);
+    const auto ga = carry(iafemesh, iafemesh.points, mean, RegistrationMode::affine, false);
     for (const auto& [name, inst] : instances) {
+        if (inst.triangles != mean.triangles || inst.points.size() != mean.points.size()) {
+            std::printf("%s: not the mean's triangles after reading, skipped\n", name.c_str());
+            continue;
+        }
         std::printf("%s\n", name.c_str());
         auto t0 = std::chrono::steady_clock::now();
-        const auto fa = carry(iafemesh, iafemesh.points, mean, RegistrationMode::affine, true);
         const auto fb = carry(iafemesh, iafemesh.points, inst, RegistrationMode::affine, true);
-        row("IA-FEMesh surface, affine + non-rigid, onto each", errors(fa, mean, fb, inst), 0.5 * since(t0));
+        row("IA-FEMesh surface, affine + non-rigid, onto each", errors(fa, mean, fb, inst), since(t0));
         t0 = std::chrono::steady_clock::now();
-        const auto ga = carry(iafemesh, iafemesh.points, mean, RegistrationMode::affine, false);
         const auto gb = carry(iafemesh, iafemesh.points, inst, RegistrationMode::affine, false);
-        row("IA-FEMesh surface, affine only, onto each", errors(ga, mean, gb, inst), 0.5 * since(t0));
+        row("IA-FEMesh surface, affine only, onto each", errors(ga, mean, gb, inst), since(t0));
         t0 = std::chrono::steady_clock::now();
         const auto hb = carry(mean, mean.points, inst, RegistrationMode::affine, true);
         row("the mean as template, affine + non-rigid", errors(mean.points, mean, hb, inst), since(t0));

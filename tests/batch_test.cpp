@@ -5,6 +5,7 @@
 #include <thread>
 
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -173,11 +174,15 @@ TEST_F(BatchTest, KilledHalfWayAndStartedAgainItRedoesOnlyTheUnfinishedSubjects)
     // A subject is done when batch has stamped it (its exit_code is written just before the
     // stamp, whose checksums include it).
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(600);
-    while (!fs::exists(out / "subjects/first/batch-stamp.json") && std::chrono::steady_clock::now() < deadline)
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    ::kill(pid, SIGKILL);
     int status = 0;
-    ::waitpid(pid, &status, 0);
+    bool ended = false; // the batch ended by itself (a subject that crashed gets no stamp)
+    while (!fs::exists(out / "subjects/first/batch-stamp.json") && std::chrono::steady_clock::now() < deadline &&
+           !(ended = ::waitpid(pid, &status, WNOHANG) == pid))
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (!ended) {
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+    }
     ASSERT_TRUE(fs::exists(out / "subjects/first/batch-stamp.json")) << test::slurp(dir_ / "killed.out");
     ASSERT_FALSE(fs::exists(out / "subjects/third/batch-stamp.json")) << "the batch ended before it was killed";
     // Which subjects it had finished (on a busy machine, the second may be one of them), and

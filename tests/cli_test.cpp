@@ -635,8 +635,9 @@ TEST_F(CliTest, SlowRunWithAMirroredTarget)
 
 TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
 {
-    // A ring in cubes larger than its hole: the one cube at the centre lies in the hole, none
-    // has its centre inside the ring's tube.
+    // A ring (tube 8 mm thick, hole 52 mm wide) in 25 mm cubes: the grid is centred on the ring,
+    // and no cube has its centre inside the tube. (`blocks`' other refusal, blocks left inverted
+    // after fitting, has no known input since the morph stopped squeezing blocks.)
     const fs::path ring = dir_ / "ring.stl", out = dir_ / "t.vtk";
     io::write_stl(ring, test::make_torus(30, 4, 64, 32));
     const Outcome r = hexmap("blocks " + ring.string() + " --kind voxel --block-size 25 -o " + out.string());
@@ -650,8 +651,9 @@ TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
 // exits 6 and leaves no result; run-failed.json says at which stage and where the worst elements
 // or blocks are, and --keep-failed adds what failed under a name that is not a result. (With the
 // morph of today the hole's blocks invert in mapping; with earlier ones the elements stayed
-// inverted after improvement, which gave up after its first round. Either is a failure of the
-// kind this test is about, and the report must say which.)
+// inverted after improvement, which gave up after its first round: that path of `run` is now
+// tested in improvement_test only, as no CLI input is known to reach it. The branches for it
+// below keep this test right should the run fail there again.)
 TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
 {
     const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";

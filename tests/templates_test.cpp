@@ -288,23 +288,61 @@ TEST(MorphTest, SphereOntoEllipsoidCarriesTheBlocksWithoutFolding)
     EXPECT_EQ(r.samples.size(), sphere.points.size());
 }
 
-// A template already on its bone stays where it is: the pulls between the surfaces' samples
-// (far apart at the coarse levels, on a surface curved between them) must not drag it along.
+// A template already on its bone stays where it is: the pulls between the surfaces' points
+// (sparse at the coarse levels, on a surface curved between them) must not drag it along. The
+// template is the bone sampled otherwise (its triangles' centroids), so no pull is zero by
+// construction.
 TEST(MorphTest, SurfaceOntoItselfStaysPut)
 {
     TriangleSurface bone = io::read_surface(test::example_dir() / "opensim_mobl_r_index_proximal.stl");
     prepare_surface(bone, "bone");
     const SurfaceIndex index(bone);
-    std::vector<Vec3> carried = bone.points;
+    std::vector<Vec3> centroids;
+    for (const Tri& t : bone.triangles)
+        centroids.push_back((bone.points[t[0]] + bone.points[t[1]] + bone.points[t[2]]) / 3.0);
+    std::vector<Vec3> carried = centroids;
     MorphOptions o;
-    o.max_points = 400; // fewer than the bone's vertices, so the surfaces' samples differ
-    ASSERT_GT(bone.points.size(), 2u * static_cast<size_t>(o.max_points));
-    const MorphResult r = morph_onto(bone.points, index, carried, nullptr, o);
-    double moved = 0;
-    for (size_t i = 0; i < carried.size(); ++i)
-        moved = std::max(moved, (carried[i] - bone.points[i]).norm());
-    EXPECT_LT(moved, 1e-3 * index.diagonal()) << "a point moved by " << moved << " mm";
-    EXPECT_LT(r.rms_after, 1e-3 * index.diagonal());
+    o.max_points = 1500; // fewer than the bone's points: the coarse levels' samples are sparse
+    ASSERT_GT(bone.points.size(), static_cast<size_t>(o.max_points));
+    const MorphResult r = morph_onto(centroids, index, carried, nullptr, o);
+    double moved = 0, sum = 0;
+    for (size_t i = 0; i < carried.size(); ++i) {
+        moved = std::max(moved, (carried[i] - centroids[i]).norm());
+        sum += (carried[i] - centroids[i]).norm();
+    }
+    const double mean = sum / static_cast<double>(carried.size());
+    // (Before the pulls were taken between the dense sets along the target's normal: 0.51 mm on
+    // average, 3.5 mm at most; now about 0.02 and 0.1 mm.)
+    EXPECT_LT(mean, 1e-3 * index.diagonal()) << mean << " mm on average";
+    EXPECT_LT(moved, 1e-2 * index.diagonal()) << "a point moved by " << moved << " mm";
+    EXPECT_LT(r.rms_after, r.rms_before + 1e-3 * index.diagonal());
+}
+
+// A template shorter than the bone grows into the part it lacks. The template's round end lies
+// inside the target's cylinder, whose closest points pull it sideways: only the target's points
+// beyond it draw it out. (Those on the cylinder's sides pull along their normals, square to the
+// cylinder; the end still gets 8 of the 10 mm. Taking their whole offset when they lie far from
+// the template reached 9 of 10 here, but gave poorer meshes on femurs and vertebrae: minimum
+// scaled Jacobian 0.27 instead of 0.36 on the ICL femur, 14 instead of 16 of 17 valid cervical
+// meshes.)
+TEST(MorphTest, ShortTemplateGrowsIntoTheLongerBone)
+{
+    // A capsule: a ball of radius 5 whose half at x > 0 is moved along x by `stretch`.
+    auto capsule = [](double stretch) {
+        TriangleSurface c = test::make_ellipsoid(5, 5, 5, 24, 48);
+        for (Vec3& p : c.points)
+            if (p.x() > 1e-9)
+                p.x() += stretch;
+        return c;
+    };
+    const TriangleSurface source = capsule(10), target = capsule(20); // ends at x = 15 and 25
+    const SurfaceIndex index(target);
+    std::vector<Vec3> carried = source.points;
+    morph_onto(source.points, index, carried, nullptr);
+    double reach = -1e9;
+    for (const Vec3& p : carried)
+        reach = std::max(reach, p.x());
+    EXPECT_GT(reach, 21.0) << "the template's end reached x = " << reach << " of the bone's 25";
 }
 
 TEST(MorphTest, RejectsBadOptions)

@@ -38,10 +38,14 @@ struct MorphResult {
 };
 
 /// Deforms samples of `source` (template surface points, mm; at most `max_points`, evenly
-/// strided) towards `target`, and `carried` (in place) with them by the same field. Each iteration pulls every source sample both ways (to its
-/// closest target point, and by the target points that have it nearest), smooths the pulls
-/// with a normalised Gaussian kernel of the level's width, and moves all points by `step` of
-/// the smoothed field. `blocks` (may be null) are hexes over `carried`, kept from degrading.
+/// strided) towards `target`, and `carried` (in place) with them by the same field. Each
+/// iteration pulls the level's samples (fewer at the coarse levels) both ways: to their closest
+/// target points, and by the target's points (at most `max_points`, at every level), each of
+/// which pulls the sample nearest to its nearest source point p by the part of its offset from
+/// p along the target's normal (the rest of it is the spacing of the points), so that a
+/// template already on the target stays there. The pulls are smoothed with a normalised Gaussian kernel of the level's
+/// width, and all points move by `step` of the smoothed field. `blocks` (may be null) are hexes
+/// over `carried`, kept from degrading.
 /// \throw InvalidInput for options out of range or fewer than 4 source points.
 MorphResult morph_onto(const std::vector<Vec3>& source, const SurfaceIndex& target, std::vector<Vec3>& carried,
                        const std::vector<Hex>* blocks, const MorphOptions& options = {},
