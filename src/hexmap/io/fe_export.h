@@ -10,6 +10,7 @@
 /// N and MPa for loads and moduli). Like every hexmap writer, these write to a temporary file
 /// beside the target and rename it, so a failure leaves no partial file.
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -19,9 +20,54 @@
 
 namespace hexmap::io {
 
+/// Element formulation written. Linear types use the mesh's 8 nodes; quadratic types add one node
+/// per mesh edge (FeExportOptions::mid_edge), numbered after the corner nodes.
+enum class FeElementType {
+    c3d8,   ///< full integration (Abaqus/CalculiX C3D8, FEBio hex8, Gmsh 5): stiff in bending
+    c3d8r,  ///< reduced integration with hourglass control (C3D8R)
+    c3d8i,  ///< incompatible modes (C3D8I): bending right with one element through the thickness
+    c3d20,  ///< 20-node quadratic (C3D20, FEBio hex20, Gmsh 17)
+    c3d20r, ///< 20-node quadratic, reduced integration (C3D20R)
+};
+
+/// Whether `t` is a 20-node type.
+constexpr bool is_quadratic(FeElementType t) { return t == FeElementType::c3d20 || t == FeElementType::c3d20r; }
+
+/// The nodes added for quadratic elements: one per distinct edge of the mesh.
+struct MidEdgeNodes {
+    std::vector<Vec3> points;                    ///< mm; node N + k is points[k] (N: mesh nodes)
+    std::vector<std::array<int, 12>> of_element; ///< #E: per element, per edge (hex::edges order), an index into points
+};
+
+/// A linear-elastic isotropic material and the elements made of it.
+struct FeMaterial {
+    std::string name;             ///< a letter, then letters, digits or '_' (at most 64 characters)
+    double youngs_modulus = 0;    ///< MPa, > 0
+    double poisson_ratio = 0.3;   ///< in (-1, 0.5)
+    double density = 0;           ///< t/mm^3 (1 g/cm^3 = 1e-9 t/mm^3); 0: not written
+    std::vector<int> elements;    ///< 0-based element indices; every element in at most one material
+};
+
+/// A named region carried into every format: node, element and face sets by 0-based ids.
+struct FeRegion {
+    std::string name;                          ///< as FeMaterial::name
+    std::vector<int> nodes;                    ///< 0-based node indices (corner nodes)
+    std::vector<int> elements;                 ///< 0-based element indices
+    std::vector<std::pair<int, int>> faces;    ///< (element, local face 0..5 in hex::faces order)
+};
+
 /// Options shared by the finite-element writers.
 struct FeExportOptions {
-    bool reduced_integration = false; ///< Abaqus: C3D8R instead of C3D8
+    bool reduced_integration = false; ///< Abaqus: C3D8R instead of C3D8 (same as element_type = c3d8r)
+    FeElementType element_type = FeElementType::c3d8;
+    /// Required for the quadratic types (make it with make_mid_edge_nodes); ignored otherwise.
+    MidEdgeNodes mid_edge;
+    /// Named regions, written after the built-in sets (names must differ from ALL, SURFACE, OUTER,
+    /// BLOCK_<n> and from each other).
+    std::vector<FeRegion> regions;
+    /// Materials with their sections (.inp: `*MATERIAL`, `*ELASTIC`, `*ELSET`, `*SOLID SECTION`;
+    /// .feb: `<Material>` and one solid domain each); empty: none written (the mesh only).
+    std::vector<FeMaterial> materials;
     /// Model name: the Abaqus `*HEADING`, a comment in the FEBio file, the Gmsh physical name when
     /// `block_of` is empty. A letter, then letters, digits or '_' (at most 64 characters).
     std::string part_name = "BONE";
@@ -41,6 +87,10 @@ struct FeExportOptions {
 /// \throw IoError if the mesh or options are unusable (bad index, non-finite coordinate, wrong
 /// array sizes, negative block id, no element) or the file cannot be written.
 void write_abaqus(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options = {});
+
+/// The text write_abaqus writes, for a caller that appends a load step and writes the file itself.
+/// \throw IoError as write_abaqus (the name in messages is `name`).
+std::string abaqus_text(const HexMesh& mesh, const FeExportOptions& options, const std::string& name = "mesh.inp");
 
 /// Writes an FEBio 4.0 file holding the model's `<Mesh>`: `<Nodes name="AllNodes">`,
 /// `<Elements type="hex8" name="Part1">`, `<ElementSet name="BLOCK_<id>">` per block id when
