@@ -74,6 +74,8 @@ add_library(hexmap
   src/hexmap/algorithms/quality/surface_check.cpp
   src/hexmap/algorithms/quality/connectivity_hash.cpp
   src/hexmap/algorithms/population/shape_model.cpp
+  src/hexmap/algorithms/study/regions.cpp
+  src/hexmap/algorithms/study/frame.cpp
   src/hexmap/algorithms/pipeline.cpp
   # render: text charts (SVG) need no rendering library; the VTK pictures are hexmap_render's
   src/hexmap/render/svg_chart.cpp
@@ -107,7 +109,8 @@ add_library(hexmap_workflow
   src/hexmap/workflow/run_subject.cpp
   src/hexmap/workflow/manifest.cpp
   src/hexmap/workflow/batch.cpp
-  src/hexmap/workflow/population.cpp)
+  src/hexmap/workflow/population.cpp
+  src/hexmap/workflow/study.cpp)
 add_library(hexmap::workflow ALIAS hexmap_workflow)
 target_link_libraries(hexmap_workflow PUBLIC hexmap::hexmap nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_workflow)
@@ -122,7 +125,8 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_run.cpp
   apps/hexmap/cmd_correspondence.cpp
   apps/hexmap/cmd_batch.cpp
-  apps/hexmap/cmd_population.cpp)
+  apps/hexmap/cmd_population.cpp
+  apps/hexmap/cmd_study.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::workflow hexmap::render CLI11::CLI11)
 hexmap_set_warnings(hexmap_cli)

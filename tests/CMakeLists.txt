@@ -28,6 +28,7 @@ add_executable(hexmap_tests
   npy_test.cpp
   svg_chart_test.cpp
   population_test.cpp
+  study_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap hexmap::workflow GTest::gtest
   VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)

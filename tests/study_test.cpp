@@ -1,0 +1,212 @@
+// Studies: regions picked by shapes, the template's frame carried onto a subject by the node
+// ids, study files read and refused, nodal forces and the CalculiX deck.
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "fe_test_util.h"
+#include "hexmap/algorithms/study/frame.h"
+#include "hexmap/algorithms/study/regions.h"
+#include "hexmap/core/errors.h"
+#include "hexmap/workflow/study.h"
+
+namespace {
+
+using hexmap::HexMesh;
+using hexmap::Mat3;
+using hexmap::RegionShape;
+using hexmap::Vec3;
+using nlohmann::json;
+
+HexMesh bar() { return hexmap::test::make_grid_mesh(2, 2, 10, Vec3(0, 0, 0), Vec3(10, 10, 100)); }
+
+TEST(RegionTest, EndOfTheMeshAlongAnAxis)
+{
+    const HexMesh m = bar();
+    RegionShape s;
+    s.kind = RegionShape::Kind::end;
+    s.axis = Vec3(0, 0, 2); // any length
+    s.length = 25;          // nodes at z = 0, 10, 20
+    const auto low = hexmap::select_region(m, "LOW", s);
+    EXPECT_EQ(low.nodes.size(), 27u);
+    EXPECT_EQ(low.elements.size(), 8u); // centroids at z = 5, 15
+    for (int n : low.nodes)
+        EXPECT_LE(m.points[static_cast<std::size_t>(n)].z(), 25.0);
+    // Boundary faces with their centroid in: the bottom (4), the sides of the two lowest layers (16).
+    EXPECT_EQ(low.faces.size(), 20u);
+    s.at_max = true;
+    const auto high = hexmap::select_region(m, "HIGH", s, hexmap::RegionNodes::surface);
+    // Boundary nodes at z = 80, 90, 100: the 9 of the top face, and the ring of 8 of each layer below.
+    EXPECT_EQ(high.nodes.size(), 9u + 8u + 8u);
+}
+
+TEST(RegionTest, ShapesAndRefusals)
+{
+    const HexMesh m = bar();
+    RegionShape sphere;
+    sphere.kind = RegionShape::Kind::sphere;
+    sphere.center = Vec3(5, 5, 50);
+    sphere.radius = 0.5;
+    EXPECT_EQ(hexmap::select_region(m, "MID", sphere).nodes.size(), 1u);
+    RegionShape half;
+    half.kind = RegionShape::Kind::half_space;
+    half.point = Vec3(0, 0, 95);
+    half.normal = Vec3(0, 0, 1);
+    EXPECT_EQ(hexmap::select_region(m, "TOP", half).nodes.size(), 9u);
+    RegionShape box;
+    box.kind = RegionShape::Kind::box;
+    box.min = Vec3(-1, -1, -1);
+    box.max = Vec3(11, 11, 101);
+    const auto all = hexmap::select_region(m, "ALL_OF_IT", box);
+    EXPECT_EQ(all.nodes.size(), m.points.size());
+    EXPECT_EQ(all.elements.size(), m.elements.size());
+
+    EXPECT_THROW(hexmap::select_region(m, "1BAD", box), hexmap::InvalidInput);
+    EXPECT_THROW(hexmap::select_region(m, "has space", box), hexmap::InvalidInput);
+    sphere.radius = 0;
+    EXPECT_THROW(hexmap::select_region(m, "S", sphere), hexmap::InvalidInput);
+    half.normal = Vec3::Zero();
+    EXPECT_THROW(hexmap::select_region(m, "H", half), hexmap::InvalidInput);
+    box.min = Vec3(20, 0, 0);
+    EXPECT_THROW(hexmap::select_region(m, "B", box), hexmap::InvalidInput);
+}
+
+Mat3 rotation_about(const Vec3& axis, double angle) { return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix(); }
+
+TEST(SubjectFrameTest, RotatedScaledAndMirroredCopiesGiveTheirFrame)
+{
+    const HexMesh m = hexmap::test::make_grid_mesh(3, 2, 5, Vec3(0, 0, 0), Vec3(30, 20, 80));
+    const Mat3 r = rotation_about(Vec3(1, 2, 3), 0.7);
+    const Vec3 t(5, -7, 12);
+    struct Case {
+        const char* name;
+        Mat3 map;
+        double scale;
+        bool mirrored;
+    };
+    const Mat3 mirror_x = Vec3(-1, 1, 1).asDiagonal();
+    for (const Case& c : {Case{"rotation", r, 1.0, false}, Case{"scaled_rotation", r, 1.3, false},
+                          Case{"mirror_image", r * mirror_x, 0.9, true}}) {
+        std::vector<Vec3> subject;
+        for (const Vec3& p : m.points)
+            subject.push_back(c.scale * (c.map * p) + t);
+        const auto f = hexmap::fit_subject_frame(m.points, subject);
+        EXPECT_EQ(f.mirrored, c.mirrored) << c.name;
+        EXPECT_NEAR(f.scale, c.scale, 1e-9) << c.name;
+        EXPECT_LT((f.rotation - c.map).norm(), 1e-9) << c.name;
+        EXPECT_LT(f.rms_residual, 1e-9) << c.name;
+        EXPECT_LT((f.direction(Vec3::UnitZ()) - c.map * Vec3::UnitZ()).norm(), 1e-9) << c.name;
+    }
+    EXPECT_THROW(hexmap::fit_subject_frame(m.points, std::vector<Vec3>(3)), hexmap::InvalidInput);
+    const std::vector<Vec3> line{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 0, 0)};
+    EXPECT_THROW(hexmap::fit_subject_frame(line, line), hexmap::InvalidInput);
+}
+
+json bar_study()
+{
+    return json::parse(R"({
+      "name": "bar_bending",
+      "element_type": "c3d8i",
+      "material": {"youngs_modulus": 10000, "poisson_ratio": 0.25},
+      "regions": {
+        "BASE": {"end": {"axis": [0, 0, 1], "side": "min", "length": 1}},
+        "TIP": {"end": {"axis": [0, 0, 1], "side": "max", "length": 1}}
+      },
+      "boundary": [{"region": "BASE", "fix": "xyz"}],
+      "loads": [{"region": "TIP", "force": [100, 0, -50]}]
+    })");
+}
+
+TEST(StudyFileTest, ReadsAStudy)
+{
+    const auto s = hexmap::workflow::parse_study(bar_study(), "bar.json");
+    EXPECT_EQ(s.name, "bar_bending");
+    EXPECT_EQ(s.element_type, hexmap::io::FeElementType::c3d8i);
+    EXPECT_DOUBLE_EQ(s.youngs_modulus, 10000);
+    ASSERT_EQ(s.regions.size(), 2u);
+    ASSERT_EQ(s.boundary.size(), 1u);
+    ASSERT_EQ(s.loads.size(), 1u);
+    EXPECT_EQ(s.loads[0].force, Vec3(100, 0, -50));
+}
+
+TEST(StudyFileTest, RefusesBadStudiesNamingTheKey)
+{
+    struct Case {
+        const char* name;
+        const char* pointer; // JSON pointer to change
+        json value;          // null: remove
+        const char* expected;
+    };
+    const Case cases[] = {
+        {"unknown_key", "/loadz", json(1), "loadz"},
+        {"no_regions", "/regions", json(), "regions"},
+        {"no_boundary", "/boundary", json::array(), "boundary"},
+        {"boundary_on_unknown_region", "/boundary/0/region", json("NOPE"), "NOPE"},
+        {"load_on_unknown_region", "/loads/0/region", json("NOPE"), "NOPE"},
+        {"force_not_a_vector", "/loads/0/force", json::array({1, 2}), "loads[0].force"},
+        {"two_shapes", "/regions/TIP/box", json::parse(R"({"min":[0,0,0],"max":[1,1,1]})"), "exactly one shape"},
+        {"bad_side", "/regions/BASE/end/side", json("bottom"), "side"},
+        {"bad_element", "/element_type", json("c3d4"), "c3d4"},
+        {"negative_modulus", "/material/youngs_modulus", json(-5), "youngs_modulus"},
+        {"bad_direction", "/boundary/0/fix", json("xw"), "fix"},
+    };
+    for (const Case& c : cases) {
+        json j = bar_study();
+        const json::json_pointer p(c.pointer);
+        if (c.value.is_null())
+            j[p.parent_pointer()].erase(p.back());
+        else
+            j[p] = c.value;
+        try {
+            hexmap::workflow::parse_study(j, "bar.json");
+            ADD_FAILURE() << c.name << ": accepted";
+        } catch (const hexmap::InvalidInput& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find("bar.json"), std::string::npos) << c.name << ": " << what;
+            EXPECT_NE(what.find(c.expected), std::string::npos) << c.name << ": " << what;
+        }
+    }
+}
+
+TEST(StudyDeckTest, ForcesSpreadByAreaSumToTheLoadTurnedIntoTheSubjectsFrame)
+{
+    const HexMesh ref = bar();
+    const auto study = hexmap::workflow::parse_study(bar_study(), "bar.json");
+    const auto regions = hexmap::workflow::pick_regions(study, ref);
+    // The subject: the bar turned and mirrored; its tip force must turn with it.
+    const Mat3 map = rotation_about(Vec3(0, 1, 0), 0.5) * Mat3(Vec3(-1, 1, 1).asDiagonal());
+    HexMesh subject = ref;
+    for (Vec3& p : subject.points)
+        p = map * p + Vec3(1, 2, 3);
+    const auto frame = hexmap::fit_subject_frame(ref.points, subject.points);
+    ASSERT_TRUE(frame.mirrored);
+    const auto forces = hexmap::workflow::nodal_forces(study.loads[0], regions[1], subject, frame);
+    Vec3 sum = Vec3::Zero();
+    for (const auto& [n, f] : forces)
+        sum += f;
+    EXPECT_LT((sum - map * Vec3(100, 0, -50)).norm(), 1e-9);
+    // The tip region's faces are the 4 of the top (the sides' centroids lie 5 mm lower): the
+    // centre node of the top takes a quarter of each, a quarter of the load; a corner 1/16.
+    ASSERT_EQ(forces.size(), 9u);
+    for (const auto& [n, f] : forces) {
+        const int centre = 1 + 3 * (1 + 3 * 10), corner = 0 + 3 * (0 + 3 * 10);
+        if (n == centre)
+            EXPECT_LT((f - map * Vec3(25, 0, -12.5)).norm(), 1e-9);
+        if (n == corner)
+            EXPECT_LT((f - map * Vec3(100, 0, -50) / 16.0).norm(), 1e-9);
+    }
+
+    const std::string deck = hexmap::workflow::study_deck(study, regions, subject, frame);
+    for (const char* needle : {"*ELEMENT, TYPE=C3D8I", "*NSET, NSET=BASE", "*NSET, NSET=TIP", "*MATERIAL, NAME=BONE",
+                               "*SOLID SECTION", "*STEP", "*STATIC", "BASE, 1, 1", "BASE, 3, 3", "*CLOAD",
+                               "*NODE PRINT, NSET=BASE, TOTALS=ONLY", "mirror image", "*END STEP"})
+        EXPECT_NE(deck.find(needle), std::string::npos) << needle;
+
+    HexMesh other = subject;
+    other.points.pop_back();
+    EXPECT_THROW(hexmap::workflow::study_deck(study, regions, other, frame), hexmap::InvalidInput);
+}
+
+} // namespace
