@@ -46,6 +46,8 @@ add_library(hexmap
   src/hexmap/io/read_abaqus.cpp
   src/hexmap/io/read_febio.cpp
   src/hexmap/io/read_gmsh.cpp
+  src/hexmap/io/read_frd.cpp
+  src/hexmap/io/read_ccx_dat.cpp
   src/hexmap/io/npy.cpp
   # algorithms: one per file, a folder per stage of the pipeline
   src/hexmap/algorithms/spatial.cpp
@@ -107,7 +109,9 @@ add_library(hexmap_workflow
   src/hexmap/workflow/run_subject.cpp
   src/hexmap/workflow/manifest.cpp
   src/hexmap/workflow/batch.cpp
-  src/hexmap/workflow/population.cpp)
+  src/hexmap/workflow/population.cpp
+  src/hexmap/workflow/process.cpp
+  src/hexmap/workflow/calculix.cpp)
 add_library(hexmap::workflow ALIAS hexmap_workflow)
 target_link_libraries(hexmap_workflow PUBLIC hexmap::hexmap nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_workflow)

@@ -21,7 +21,9 @@ add_library(hexmap_io_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/fe_import.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_abaqus.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_febio.cpp
-  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_gmsh.cpp)
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_gmsh.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_frd.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_ccx_dat.cpp)
 target_compile_features(hexmap_io_fuzz PUBLIC cxx_std_20)
 target_include_directories(hexmap_io_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(hexmap_io_fuzz PUBLIC Eigen3::Eigen
@@ -29,7 +31,7 @@ target_link_libraries(hexmap_io_fuzz PUBLIC Eigen3::Eigen
 target_compile_options(hexmap_io_fuzz PRIVATE ${HEXMAP_FUZZ_COMPILE_FLAGS})
 hexmap_set_warnings(hexmap_io_fuzz)
 
-foreach(fuzzer fuzz_surface fuzz_hex_grid fuzz_fe_mesh)
+foreach(fuzzer fuzz_surface fuzz_hex_grid fuzz_fe_mesh fuzz_frd)
   add_executable(${fuzzer} ${fuzzer}.cpp)
   target_link_libraries(${fuzzer} PRIVATE hexmap_io_fuzz)
   target_compile_options(${fuzzer} PRIVATE ${HEXMAP_FUZZ_COMPILE_FLAGS})

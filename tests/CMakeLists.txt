@@ -17,6 +17,8 @@ add_executable(hexmap_tests
   fe_export_test.cpp
   fe_import_test.cpp
   calculix_test.cpp
+  frd_test.cpp
+  calculix_run_test.cpp
   cli_test.cpp
   templates_test.cpp
   correspondence_test.cpp
