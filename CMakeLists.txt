@@ -62,6 +62,7 @@ add_library(hexmap
   src/hexmap/algorithms/meshing/seeding.cpp
   src/hexmap/algorithms/meshing/meshing.cpp
   src/hexmap/algorithms/meshing/carried_mesh.cpp
+  src/hexmap/algorithms/meshing/quadratic.cpp
   src/hexmap/algorithms/improvement/linear_program.cpp
   src/hexmap/algorithms/improvement/hex_optimization.cpp
   src/hexmap/algorithms/improvement/untangle.cpp

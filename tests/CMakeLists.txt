@@ -15,6 +15,7 @@ add_executable(hexmap_tests
   linear_program_test.cpp
   fidelity_test.cpp
   fe_export_test.cpp
+  quadratic_test.cpp
   fe_import_test.cpp
   calculix_test.cpp
   cli_test.cpp

@@ -1,6 +1,7 @@
 #include <array>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "hexmap/core/errors.h"
 #include "hexmap/io/atomic_file.h"
@@ -76,36 +77,68 @@ private:
 /// CalculiX reads a coordinate from the first 20 characters of its field only.
 constexpr int coordinate_width = 20;
 
-std::string abaqus_text(const HexMesh& mesh, const FeExportOptions& options)
+/// An element line: id and nodes, going on over further lines (each but the last ending in a
+/// comma) so that no line has more than 16 entries or 132 characters.
+void append_element(std::string& out, std::size_t e, const std::vector<int>& nodes)
+{
+    std::string line = std::to_string(e + 1);
+    int count = 1;
+    for (int v : nodes) {
+        const std::string id = std::to_string(static_cast<long long>(v) + 1);
+        // Room for ", id" and the comma that would end the line if it went on.
+        if (count == 16 || line.size() + 2 + id.size() + 1 > 132) {
+            out += line + ",\n";
+            line = id;
+            count = 1;
+            continue;
+        }
+        line += ", " + id;
+        ++count;
+    }
+    out += line + '\n';
+}
+
+void append_ids(DataLines& lines, const std::vector<int>& ids)
+{
+    for (int i : ids)
+        lines.add(static_cast<long long>(i) + 1);
+    lines.finish();
+}
+
+void append_faces(std::string& out, const std::vector<std::pair<int, int>>& faces)
+{
+    for (const auto& [e, f] : faces)
+        out += std::to_string(static_cast<long long>(e) + 1) + ", S" +
+               std::to_string(face_labels[static_cast<std::size_t>(f)]) + '\n';
+}
+
+std::string deck(const HexMesh& mesh, const FeExportOptions& options)
 {
     const auto faces = boundary_faces(mesh);
     const auto on_surface = fe_detail::surface_flags(mesh, options, faces);
+    const std::size_t nodes = fe_detail::node_count(mesh, options);
+    const bool quadratic = is_quadratic(options.element_type);
     std::string out;
-    out.reserve(128 + mesh.points.size() * 72 + mesh.elements.size() * 80 + faces.size() * 14);
+    out.reserve(128 + nodes * 72 + mesh.elements.size() * (quadratic ? 160 : 80) + faces.size() * 14);
     out += "*HEADING\n";
     out += options.part_name + ": all-hexahedral mesh by hexmap; units: mm (use N, MPa, t/mm^3)\n";
-    out += "** " + std::to_string(mesh.points.size()) + " nodes, " + std::to_string(mesh.elements.size()) +
-           " elements, " + std::to_string(faces.size()) + " boundary faces\n";
+    out += "** " + std::to_string(nodes) + " nodes, " + std::to_string(mesh.elements.size()) + " elements, " +
+           std::to_string(faces.size()) + " boundary faces\n";
 
     out += "*NODE\n";
-    for (std::size_t i = 0; i < mesh.points.size(); ++i) {
+    for (std::size_t i = 0; i < nodes; ++i) {
         out += std::to_string(i + 1);
+        const Vec3& p = fe_detail::node_point(mesh, options, i);
         for (int k = 0; k < 3; ++k) {
             out += ", ";
-            fe_detail::append_real_within(out, mesh.points[i][k], coordinate_width);
+            fe_detail::append_real_within(out, p[k], coordinate_width);
         }
         out += '\n';
     }
 
-    out += options.reduced_integration ? "*ELEMENT, TYPE=C3D8R\n" : "*ELEMENT, TYPE=C3D8\n";
-    for (std::size_t e = 0; e < mesh.elements.size(); ++e) {
-        out += std::to_string(e + 1);
-        for (int v : mesh.elements[e]) {
-            out += ", ";
-            out += std::to_string(static_cast<long long>(v) + 1);
-        }
-        out += '\n';
-    }
+    out += std::string("*ELEMENT, TYPE=") + abaqus_element_name(fe_detail::written_type(options)) + "\n";
+    for (std::size_t e = 0; e < mesh.elements.size(); ++e)
+        append_element(out, e, fe_detail::element_nodes(mesh, options, e)); // C3D20 order is VTK's
 
     out += "*ELSET, ELSET=ALL, GENERATE\n1, " + std::to_string(mesh.elements.size()) + ", 1\n";
     DataLines lines(out);
@@ -117,22 +150,49 @@ std::string abaqus_text(const HexMesh& mesh, const FeExportOptions& options)
         lines.finish();
     }
 
-    bool any_surface_node = false;
-    for (char c : on_surface)
-        any_surface_node = any_surface_node || c != 0;
-    if (any_surface_node) {
+    const std::vector<int> surface = fe_detail::node_set(mesh, options, on_surface);
+    if (!surface.empty()) {
         out += "*NSET, NSET=SURFACE\n";
-        for (std::size_t i = 0; i < on_surface.size(); ++i)
-            if (on_surface[i] != 0)
-                lines.add(static_cast<long long>(i) + 1);
-        lines.finish();
+        append_ids(lines, surface);
     }
 
     if (!faces.empty()) {
         out += "*SURFACE, TYPE=ELEMENT, NAME=OUTER\n";
-        for (const auto& [e, f] : faces)
-            out += std::to_string(static_cast<long long>(e) + 1) + ", S" +
-                   std::to_string(face_labels[static_cast<std::size_t>(f)]) + '\n';
+        append_faces(out, faces);
+    }
+
+    for (const FeRegion& r : options.regions) {
+        if (!r.nodes.empty()) {
+            std::vector<char> in(mesh.points.size(), 0);
+            for (int v : r.nodes)
+                in[static_cast<std::size_t>(v)] = 1;
+            out += "*NSET, NSET=" + r.name + "\n";
+            append_ids(lines, fe_detail::node_set(mesh, options, in));
+        }
+        if (!r.elements.empty()) {
+            out += "*ELSET, ELSET=" + r.name + "\n";
+            append_ids(lines, fe_detail::sorted_unique(r.elements));
+        }
+        if (!r.faces.empty()) {
+            out += "*SURFACE, TYPE=ELEMENT, NAME=" + r.name + "\n";
+            append_faces(out, fe_detail::sorted_unique(r.faces));
+        }
+    }
+
+    for (const FeMaterial& m : options.materials) {
+        out += "*ELSET, ELSET=" + m.name + "\n";
+        append_ids(lines, fe_detail::sorted_unique(m.elements));
+        out += "*MATERIAL, NAME=" + m.name + "\n*ELASTIC\n";
+        fe_detail::append_real_within(out, m.youngs_modulus, coordinate_width);
+        out += ", ";
+        fe_detail::append_real_within(out, m.poisson_ratio, coordinate_width);
+        out += '\n';
+        if (m.density > 0) {
+            out += "*DENSITY\n";
+            fe_detail::append_real_within(out, m.density, coordinate_width);
+            out += '\n';
+        }
+        out += "*SOLID SECTION, ELSET=" + m.name + ", MATERIAL=" + m.name + "\n";
     }
     return out;
 }
@@ -148,7 +208,13 @@ int abaqus_face_label(int face)
 
 void write_abaqus(const std::filesystem::path& path, const HexMesh& mesh, const FeExportOptions& options)
 {
-    fe_detail::export_text(path, mesh, options, abaqus_text);
+    fe_detail::export_text(path, mesh, options, deck);
+}
+
+std::string abaqus_text(const HexMesh& mesh, const FeExportOptions& options, const std::string& name)
+{
+    fe_detail::check_exportable(mesh, options, name);
+    return deck(mesh, options);
 }
 
 } // namespace hexmap::io
