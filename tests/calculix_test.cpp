@@ -1,5 +1,6 @@
 // End to end: a hex mesh written by write_abaqus, given a material and an axial load, solved by
-// CalculiX (`ccx`), and its displacements compared with F L / (E A). Skipped when ccx is not on
+// CalculiX (`ccx`), and its displacements compared with F L / (E A); a cantilever in bending per
+// element type (C3D8, C3D8I, C3D20R) against Timoshenko beam theory. Skipped when ccx is not on
 // PATH. run_calculix_axial takes any HexMesh, so it serves for mapped bone meshes as well.
 #include <algorithm>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include <unistd.h>
 
 #include "fe_test_util.h"
+#include "hexmap/algorithms/meshing/quadratic.h"
 #include "hexmap/algorithms/pipeline.h"
 #include "hexmap/algorithms/registration/registration.h"
 #include "hexmap/algorithms/quality/surface_check.h"
@@ -169,6 +171,125 @@ CalculixRun run_calculix_axial(const HexMesh& mesh, const fs::path& dir, const C
     const auto rf = detail::dat_block(dat, "total force (fx,fy,fz) for set FIXED");
     if (!rf.empty())
         r.reaction = rf.front().second;
+    return r;
+}
+
+
+/// A cantilever along x: clamped at x = 0 (every node, every dof), a shear force along z at
+/// x = L spread over the end face as a uniform traction by consistent nodal loads.
+struct CantileverCase {
+    io::FeElementType type = io::FeElementType::c3d8;
+    int nx = 20, ny = 2, nz = 2;       ///< elements along the beam, across, through the thickness
+    double length = 100, width = 10, height = 10; ///< mm
+    double youngs_modulus = 17000;     ///< MPa
+    double poisson_ratio = 0.3;
+    double force = 100;                ///< N, along +z
+};
+
+/// The result of a cantilever run.
+struct CantileverRun {
+    std::string skipped;
+    int exit_code = -1;
+    std::string log;
+    std::size_t tip_nodes = 0;
+    double mean_tip_deflection = std::nan(""); ///< mean u_z over the end face's nodes, mm
+    double timoshenko = 0;                     ///< P L^3 / (3 E I) + P L / (k G A), k = 5/6, mm
+    Vec3 reaction = Vec3::Constant(std::nan(""));
+    double applied = 0;                        ///< sum of the nodal loads, N
+};
+
+/// Writes the cantilever with abaqus_text (material and node sets through FeExportOptions),
+/// appends the step, runs ccx in `dir`.
+CantileverRun run_calculix_cantilever(const CantileverCase& c, const fs::path& dir)
+{
+    CantileverRun r;
+    int status = 0;
+    if (run_command("command -v ccx 2>/dev/null", status).empty() || status != 0) {
+        r.skipped = "ccx (CalculiX) is not on PATH";
+        return r;
+    }
+    const HexMesh mesh = make_grid_mesh(c.nx, c.ny, c.nz, Vec3(0, -c.width / 2, -c.height / 2),
+                                        Vec3(c.length, c.width / 2, c.height / 2));
+    io::FeExportOptions o;
+    o.element_type = c.type;
+    if (io::is_quadratic(c.type))
+        o.mid_edge = make_mid_edge_nodes(mesh).nodes;
+    io::FeMaterial steel{"BEAM", c.youngs_modulus, c.poisson_ratio, 0, {}};
+    for (std::size_t e = 0; e < mesh.elements.size(); ++e)
+        steel.elements.push_back(static_cast<int>(e));
+    o.materials = {steel};
+    io::FeRegion fixed{"FIXED", {}, {}, {}}, tip{"TIP", {}, {}, {}};
+    const double band = 1e-9 * c.length;
+    for (std::size_t i = 0; i < mesh.points.size(); ++i) {
+        if (mesh.points[i].x() < band)
+            fixed.nodes.push_back(static_cast<int>(i));
+        if (mesh.points[i].x() > c.length - band)
+            tip.nodes.push_back(static_cast<int>(i));
+    }
+    o.regions = {fixed, tip};
+
+    // Consistent nodal loads of a uniform traction t on each end face of area a: a t / 4 at the
+    // corners of a 4-node face; -a t / 12 at the corners and a t / 3 at the mid-sides of an 8-node
+    // face (the integrals of the serendipity shape functions over the face).
+    const double traction = c.force / (c.width * c.height);
+    std::map<long long, double> load; // 1-based node -> force along z, N
+    const long long n = static_cast<long long>(mesh.points.size());
+    for (const auto& [e, f] : io::boundary_faces(mesh)) {
+        const Hex& h = mesh.elements[static_cast<std::size_t>(e)];
+        const auto& local = hex::faces[static_cast<std::size_t>(f)];
+        bool at_tip = true;
+        for (int k : local)
+            at_tip = at_tip && mesh.points[static_cast<std::size_t>(h[static_cast<std::size_t>(k)])].x() > c.length - band;
+        if (!at_tip)
+            continue;
+        const Vec3 p0 = mesh.points[static_cast<std::size_t>(h[static_cast<std::size_t>(local[0])])];
+        const Vec3 p2 = mesh.points[static_cast<std::size_t>(h[static_cast<std::size_t>(local[2])])];
+        const double share = traction * std::abs((p2 - p0).y() * (p2 - p0).z()); // the faces are rectangles in y, z
+        for (std::size_t k = 0; k < 4; ++k) {
+            const long long corner = h[static_cast<std::size_t>(local[k])] + 1;
+            if (!io::is_quadratic(c.type)) {
+                load[corner] += share / 4;
+                continue;
+            }
+            load[corner] -= share / 12;
+            const int a = local[k], b = local[(k + 1) % 4];
+            for (std::size_t edge = 0; edge < 12; ++edge)
+                if ((hex::edges[edge][0] == a && hex::edges[edge][1] == b) ||
+                    (hex::edges[edge][0] == b && hex::edges[edge][1] == a))
+                    load[n + o.mid_edge.of_element[static_cast<std::size_t>(e)][edge] + 1] += share / 3;
+        }
+    }
+
+    std::string deck = io::abaqus_text(mesh, o, "cantilever.inp");
+    deck += "*STEP\n*STATIC\n*BOUNDARY\nFIXED, 1, 3\n*CLOAD\n";
+    char num[64];
+    for (const auto& [id, fz] : load) {
+        std::snprintf(num, sizeof num, "%lld, 3, %.15g\n", id, fz);
+        deck += num;
+        r.applied += fz;
+    }
+    deck += "*NODE PRINT, NSET=TIP\nU\n*NODE PRINT, NSET=FIXED, TOTALS=ONLY\nRF\n*END STEP\n";
+    {
+        std::ofstream out(dir / "cantilever.inp");
+        out << deck;
+    }
+    r.log = run_command("cd '" + dir.string() + "' && OMP_NUM_THREADS=1 ccx -i cantilever 2>&1", status);
+    r.exit_code = status;
+    const std::string dat = detail::slurp(dir / "cantilever.dat");
+    const auto u = detail::dat_block(dat, "displacements (vx,vy,vz) for set TIP");
+    double sum = 0;
+    for (const auto& [id, d] : u)
+        sum += d.z();
+    r.tip_nodes = u.size();
+    if (!u.empty())
+        r.mean_tip_deflection = sum / static_cast<double>(u.size());
+    const auto rf = detail::dat_block(dat, "total force (fx,fy,fz) for set FIXED");
+    if (!rf.empty())
+        r.reaction = rf.front().second;
+    const double inertia = c.width * std::pow(c.height, 3) / 12, area = c.width * c.height;
+    const double shear_modulus = c.youngs_modulus / (2 * (1 + c.poisson_ratio));
+    r.timoshenko = c.force * std::pow(c.length, 3) / (3 * c.youngs_modulus * inertia) +
+                   c.force * c.length / (5.0 / 6.0 * shear_modulus * area);
     return r;
 }
 
@@ -349,6 +470,58 @@ TEST_F(CalculixSlow, MappedPhalanxMeshSolvesInCompression)
     EXPECT_GT(-mean, estimate / 5);
     EXPECT_LT(-mean, estimate * 5);
     EXPECT_NEAR(run.reaction.z(), -c.total_force_z, 1e-6 * std::abs(c.total_force_z));
+}
+
+// A cantilever, L = 100 mm, 10 x 10 mm section, tip shear force: C3D8 locks in bending (too
+// stiff), C3D8I and C3D20R come within 2% of Timoshenko beam theory.
+TEST_F(CalculixSlow, CantileverTipDeflectionByElementType)
+{
+    namespace t = hexmap::test;
+    using hexmap::io::FeElementType;
+    struct Case {
+        const char* name;
+        FeElementType type;
+        int nx, ny, nz;
+        double max_error; // relative to Timoshenko; negative: must be stiffer by more than -max_error
+    };
+    const std::vector<Case> cases{
+        {"C3D8", FeElementType::c3d8, 20, 2, 2, -0.05},
+        {"C3D8I", FeElementType::c3d8i, 20, 2, 2, 0.02},
+        {"C3D20R", FeElementType::c3d20r, 10, 1, 2, 0.02},
+        {"C3D20", FeElementType::c3d20, 10, 1, 2, 0.02},
+    };
+    for (const Case& k : cases) {
+        t::CantileverCase c;
+        c.type = k.type;
+        c.nx = k.nx;
+        c.ny = k.ny;
+        c.nz = k.nz;
+        const fs::path dir = dir_ / k.name;
+        fs::create_directories(dir);
+        const t::CantileverRun r = t::run_calculix_cantilever(c, dir);
+        if (!r.skipped.empty())
+            GTEST_SKIP() << r.skipped << ": skipped";
+        ASSERT_EQ(r.exit_code, 0) << k.name << "\n" << r.log;
+        EXPECT_EQ(r.log.find("*ERROR"), std::string::npos) << k.name << "\n" << r.log;
+        // End-face nodes: (ny + 1)(nz + 1) corners, plus ny (nz + 1) + nz (ny + 1) mid-sides.
+        const std::size_t corners = static_cast<std::size_t>((k.ny + 1) * (k.nz + 1));
+        const std::size_t mids = hexmap::io::is_quadratic(k.type)
+                                     ? static_cast<std::size_t>(k.ny * (k.nz + 1) + k.nz * (k.ny + 1))
+                                     : 0;
+        ASSERT_EQ(r.tip_nodes, corners + mids) << k.name;
+        const double error = r.mean_tip_deflection / r.timoshenko - 1;
+        std::cout << "[ CCX      ] cantilever " << k.name << ", " << k.nx << " x " << k.ny << " x " << k.nz
+                  << " elements: mean tip deflection " << r.mean_tip_deflection << " mm, Timoshenko "
+                  << r.timoshenko << " mm, error " << 100 * error << "%; reaction z " << r.reaction.z()
+                  << " N of " << r.applied << " N\n";
+        EXPECT_NEAR(r.applied, c.force, 1e-9 * c.force) << k.name;
+        EXPECT_NEAR(r.reaction.z(), -c.force, 1e-6 * c.force) << k.name;
+        if (k.max_error > 0) {
+            EXPECT_LT(std::abs(error), k.max_error) << k.name;
+        } else {
+            EXPECT_LT(error, k.max_error) << k.name << " should lock (be too stiff) in bending";
+        }
+    }
 }
 
 } // namespace

@@ -23,6 +23,7 @@
 
 #include "fe_test_util.h"
 #include "hexmap/core/errors.h"
+#include "hexmap/algorithms/meshing/quadratic.h"
 #include "hexmap/io/fe_export_detail.h"
 
 namespace {
@@ -31,6 +32,7 @@ namespace fs = std::filesystem;
 using hexmap::HexMesh;
 using hexmap::IoError;
 using hexmap::Vec3;
+using hexmap::io::FeElementType;
 using hexmap::io::FeExportOptions;
 using NodeSet = std::set<long long>;
 
@@ -125,7 +127,11 @@ struct InpDeck {
     std::map<long long, std::array<long long, 8>> elements;
     std::string element_type;
     std::map<std::string, std::vector<long long>> elsets, nsets;
-    std::vector<std::pair<long long, std::string>> surface; ///< (element, label)
+    std::vector<std::pair<long long, std::string>> surface; ///< (element, label) of OUTER
+    std::map<std::string, std::vector<std::pair<long long, std::string>>> surfaces; ///< every *SURFACE by name
+    std::map<long long, std::vector<long long>> nodes_of_element; ///< all nodes (8 or 20) of each element
+    std::map<std::string, std::vector<double>> elastic, density;  ///< by material name
+    std::map<std::string, std::string> section_material;          ///< *SOLID SECTION: elset -> material
     std::size_t max_entries = 0;                            ///< most entries on a data line
     std::size_t max_length = 0;                             ///< longest data line
 };
@@ -134,12 +140,26 @@ struct InpDeck {
 InpDeck parse_inp(const std::string& text)
 {
     InpDeck d;
-    std::string keyword;
+    std::string keyword, material;
     std::map<std::string, std::string> params;
+    std::string pending; // an element line going on over the next line
     for (const std::string& raw : lines_of(text)) {
-        const std::string line = trim(raw);
+        std::string line = trim(raw);
         if (line.empty() || line.rfind("**", 0) == 0)
             continue;
+        if (line[0] != '*' && keyword == "ELEMENT" && line.back() == ',') {
+            d.max_entries = std::max(d.max_entries, split(line.substr(0, line.size() - 1), ',').size());
+            d.max_length = std::max(d.max_length, raw.size());
+            pending += line + ' ';
+            continue;
+        }
+        const bool joined = !pending.empty();
+        if (joined) {
+            d.max_entries = std::max(d.max_entries, split(line, ',').size());
+            d.max_length = std::max(d.max_length, raw.size());
+            line = pending + line;
+            pending.clear();
+        }
         if (line[0] == '*') {
             d.keywords.push_back(line);
             const auto parts = split(line.substr(1), ',');
@@ -151,23 +171,38 @@ InpDeck parse_inp(const std::string& text)
             }
             if (keyword == "ELEMENT")
                 d.element_type = params["TYPE"];
+            if (keyword == "MATERIAL")
+                material = params["NAME"];
+            if (keyword == "SOLID SECTION")
+                d.section_material[params["ELSET"]] = params["MATERIAL"];
             continue;
         }
         const auto f = split(line, ',');
         if (keyword == "HEADING")
             continue;
-        d.max_entries = std::max(d.max_entries, f.size());
-        d.max_length = std::max(d.max_length, raw.size());
+        if (!joined) {
+            d.max_entries = std::max(d.max_entries, f.size());
+            d.max_length = std::max(d.max_length, raw.size());
+        }
         if (keyword == "NODE") {
             EXPECT_EQ(f.size(), 4u) << line;
             d.nodes[std::stoll(f[0])] = Vec3(std::strtod(f[1].c_str(), nullptr), std::strtod(f[2].c_str(), nullptr),
                                              std::strtod(f[3].c_str(), nullptr));
         } else if (keyword == "ELEMENT") {
-            EXPECT_EQ(f.size(), 9u) << line;
+            const std::size_t n = d.element_type.rfind("C3D20", 0) == 0 ? 21 : 9;
+            EXPECT_EQ(f.size(), n) << line;
+            if (f.size() < 9)
+                continue;
             std::array<long long, 8> h{};
             for (std::size_t k = 0; k < 8; ++k)
                 h[k] = std::stoll(f[k + 1]);
             d.elements[std::stoll(f[0])] = h;
+            for (std::size_t k = 1; k < f.size(); ++k)
+                d.nodes_of_element[std::stoll(f[0])].push_back(std::stoll(f[k]));
+        } else if (keyword == "ELASTIC" || keyword == "DENSITY") {
+            auto& v = keyword == "ELASTIC" ? d.elastic[material] : d.density[material];
+            for (const auto& x : f)
+                v.push_back(std::strtod(x.c_str(), nullptr));
         } else if (keyword == "ELSET" || keyword == "NSET") {
             auto& set = keyword == "ELSET" ? d.elsets[params["ELSET"]] : d.nsets[params["NSET"]];
             if (params.count("GENERATE")) {
@@ -179,9 +214,10 @@ InpDeck parse_inp(const std::string& text)
             }
         } else if (keyword == "SURFACE") {
             EXPECT_EQ(params["TYPE"], "ELEMENT");
-            EXPECT_EQ(params["NAME"], "OUTER");
             EXPECT_EQ(f.size(), 2u) << line;
-            d.surface.emplace_back(std::stoll(f[0]), f[1]);
+            if (params["NAME"] == "OUTER")
+                d.surface.emplace_back(std::stoll(f[0]), f[1]);
+            d.surfaces[params["NAME"]].emplace_back(std::stoll(f[0]), f[1]);
         } else {
             ADD_FAILURE() << "data line under unexpected keyword " << keyword << ": " << line;
         }
@@ -207,10 +243,14 @@ std::vector<double> volumes(const std::map<long long, Vec3>& nodes, const Elemen
 struct FebFile {
     std::map<long long, Vec3> nodes;
     std::map<long long, std::array<long long, 8>> elements;
-    std::vector<std::array<long long, 4>> quads;
-    std::map<std::string, std::vector<long long>> element_sets;
+    std::map<long long, std::vector<long long>> nodes_of_element; ///< all nodes (8 or 20)
+    std::map<long long, std::string> part_of;                    ///< element -> <Elements> name
+    std::vector<std::array<long long, 4>> quads;                 ///< corners of surface "outer"
+    std::map<std::string, std::vector<std::vector<long long>>> surfaces; ///< facets by surface name
+    std::map<std::string, std::vector<long long>> element_sets, node_sets;
     std::vector<long long> surface_nodes;
     std::string elements_tag, nodes_tag, surface_tag;
+    std::vector<std::string> domains; ///< <SolidDomain .../> lines
 };
 
 std::vector<long long> id_list(const std::string& s)
@@ -227,11 +267,13 @@ FebFile parse_feb(const std::string& text)
     FebFile f;
     const std::regex node(R"re(<node id="(\d+)">([^<]*)</node>)re");
     const std::regex elem(R"re(<elem id="(\d+)">([^<]*)</elem>)re");
-    const std::regex quad(R"re(<quad4 id="(\d+)">([^<]*)</quad4>)re");
+    const std::regex facet(R"re(<(quad[48]) id="(\d+)">([^<]*)</quad[48]>)re");
     const std::regex elset(R"re(<ElementSet name="([^"]*)">([^<]*)</ElementSet>)re");
-    const std::regex nodeset(R"re(<NodeSet name="surface">([^<]*)</NodeSet>)re");
-    const std::regex elements(R"re(<Elements [^>]*>)re"), nodes(R"re(<Nodes [^>]*>)re"), surface(R"re(<Surface [^>]*>)re");
+    const std::regex nodeset(R"re(<NodeSet name="([^"]*)">([^<]*)</NodeSet>)re");
+    const std::regex elements(R"re(<Elements type="([^"]*)" name="([^"]*)">)re"), nodes(R"re(<Nodes [^>]*>)re"),
+        surface(R"re(<Surface name="([^"]*)">)re"), domain(R"re(<SolidDomain [^>]*/>)re");
     std::smatch m;
+    std::string part, part_type, surface_name;
     for (const std::string& line : lines_of(text)) {
         if (std::regex_search(line, m, node)) {
             const auto c = split(m[2], ',');
@@ -240,27 +282,44 @@ FebFile parse_feb(const std::string& text)
                                              std::strtod(c[2].c_str(), nullptr));
         } else if (std::regex_search(line, m, elem)) {
             const auto ids = id_list(m[2]);
-            EXPECT_EQ(ids.size(), 8u) << line;
+            EXPECT_EQ(ids.size(), part_type == "hex20" ? 20u : 8u) << line;
             std::array<long long, 8> h{};
             std::copy_n(ids.begin(), std::min<std::size_t>(8, ids.size()), h.begin());
-            f.elements[std::stoll(m[1])] = h;
-        } else if (std::regex_search(line, m, quad)) {
-            const auto ids = id_list(m[2]);
-            EXPECT_EQ(ids.size(), 4u) << line;
-            EXPECT_EQ(std::stoll(m[1]), static_cast<long long>(f.quads.size()) + 1);
-            std::array<long long, 4> q{};
-            std::copy_n(ids.begin(), std::min<std::size_t>(4, ids.size()), q.begin());
-            f.quads.push_back(q);
+            const long long id = std::stoll(m[1]);
+            EXPECT_EQ(f.elements.count(id), 0u) << "element " << id << " twice";
+            f.elements[id] = h;
+            f.nodes_of_element[id] = ids;
+            f.part_of[id] = part;
+        } else if (std::regex_search(line, m, facet)) {
+            const auto ids = id_list(m[3]);
+            auto& list = f.surfaces[surface_name];
+            EXPECT_EQ(ids.size(), m[1] == "quad8" ? 8u : 4u) << line;
+            EXPECT_EQ(std::stoll(m[2]), static_cast<long long>(list.size()) + 1);
+            list.push_back(ids);
+            if (surface_name == "outer") {
+                std::array<long long, 4> q{};
+                std::copy_n(ids.begin(), std::min<std::size_t>(4, ids.size()), q.begin());
+                f.quads.push_back(q);
+            }
         } else if (std::regex_search(line, m, elset)) {
             f.element_sets[m[1]] = id_list(m[2]);
         } else if (std::regex_search(line, m, nodeset)) {
-            f.surface_nodes = id_list(m[1]);
+            f.node_sets[m[1]] = id_list(m[2]);
+            if (m[1] == "surface")
+                f.surface_nodes = f.node_sets[m[1]];
         } else if (std::regex_search(line, m, elements)) {
-            f.elements_tag = m[0];
+            if (f.elements_tag.empty())
+                f.elements_tag = m[0];
+            part_type = m[1];
+            part = m[2];
         } else if (std::regex_search(line, m, nodes)) {
             f.nodes_tag = m[0];
         } else if (std::regex_search(line, m, surface)) {
-            f.surface_tag = m[0];
+            if (f.surface_tag.empty())
+                f.surface_tag = m[0];
+            surface_name = m[1];
+        } else if (std::regex_search(line, m, domain)) {
+            f.domains.push_back(m[0]);
         }
     }
     return f;
@@ -269,7 +328,9 @@ FebFile parse_feb(const std::string& text)
 /// What the test reads back from a Gmsh 2.2 file.
 struct MshFile {
     std::string format;
-    std::map<int, std::string> physical_names;
+    std::map<int, std::string> physical_names;               ///< of dimension 3, by tag
+    std::map<std::pair<int, int>, std::string> all_names;    ///< (dimension, tag) -> name
+    std::map<long long, std::pair<long long, std::vector<long long>>> cells; ///< id -> (type, nodes)
     std::map<long long, Vec3> nodes;
     std::map<long long, std::array<long long, 8>> elements;
     std::map<long long, std::pair<long long, long long>> tags; ///< (physical, elementary)
@@ -293,8 +354,9 @@ MshFile parse_msh(const std::string& text)
                 int dim = 0, tag = 0;
                 std::string name;
                 in >> dim >> tag >> name;
-                EXPECT_EQ(dim, 3);
-                f.physical_names[tag] = name;
+                if (dim == 3)
+                    f.physical_names[tag] = name;
+                f.all_names[{dim, tag}] = name;
             }
         } else if (tok == "$Nodes") {
             long long n = 0;
@@ -314,11 +376,18 @@ MshFile parse_msh(const std::string& text)
                 EXPECT_EQ(ntags, 2);
                 in >> phys >> elem;
                 f.types.insert(type);
-                std::array<long long, 8> h{};
-                for (auto& v : h)
-                    in >> v;
-                f.elements[id] = h;
+                const std::map<long long, std::size_t> count{{5, 8}, {17, 20}, {3, 4}, {16, 8}, {15, 1}};
+                EXPECT_TRUE(count.count(type)) << "element type " << type;
+                std::vector<long long> v(count.count(type) ? count.at(type) : 0);
+                for (auto& x : v)
+                    in >> x;
+                f.cells[id] = {type, v};
                 f.tags[id] = {phys, elem};
+                if (type == 5 || type == 17) {
+                    std::array<long long, 8> h{};
+                    std::copy_n(v.begin(), 8, h.begin());
+                    f.elements[id] = h;
+                }
             }
         }
     }
@@ -707,6 +776,390 @@ TEST_F(FeExport, BadMeshOrOptionsThrowAndLeaveNoFile)
     }
     EXPECT_EQ(files_in_dir(), 3u);
     EXPECT_THROW(hexmap::io::write_abaqus(dir_ / "missing_dir" / "a.inp", good), IoError);
+}
+
+// ------------------------------------------------------------------ element types, regions, materials
+
+/// Options for `type` on `m`, with the mid-edge nodes a quadratic type needs.
+FeExportOptions typed(const HexMesh& m, FeElementType type, bool reduced = false)
+{
+    FeExportOptions o;
+    o.element_type = type;
+    o.reduced_integration = reduced;
+    if (hexmap::io::is_quadratic(type))
+        o.mid_edge = hexmap::make_mid_edge_nodes(m).nodes;
+    return o;
+}
+
+TEST_F(FeExport, ElementTypeIsNamedInEveryFormat)
+{
+    const HexMesh m = small_mesh();
+    struct Case {
+        FeElementType type;
+        bool reduced;
+        const char* abaqus;
+        const char* febio;
+        long long gmsh;
+    };
+    const std::vector<Case> cases{
+        {FeElementType::c3d8, false, "C3D8", "hex8", 5},     {FeElementType::c3d8, true, "C3D8R", "hex8", 5},
+        {FeElementType::c3d8r, false, "C3D8R", "hex8", 5},   {FeElementType::c3d8i, false, "C3D8I", "hex8", 5},
+        {FeElementType::c3d20, false, "C3D20", "hex20", 17}, {FeElementType::c3d20, true, "C3D20R", "hex20", 17},
+        {FeElementType::c3d20r, false, "C3D20R", "hex20", 17},
+    };
+    for (const Case& c : cases) {
+        const FeExportOptions o = typed(m, c.type, c.reduced);
+        const std::string what = std::string(c.abaqus) + (c.reduced ? " (reduced_integration)" : "");
+        hexmap::io::write_fe_mesh(dir_ / "t.inp", m, o);
+        hexmap::io::write_fe_mesh(dir_ / "t.feb", m, o);
+        hexmap::io::write_fe_mesh(dir_ / "t.msh", m, o);
+        const std::string inp = slurp(dir_ / "t.inp");
+        EXPECT_NE(inp.find(std::string("\n*ELEMENT, TYPE=") + c.abaqus + "\n"), std::string::npos) << what;
+        const InpDeck d = parse_inp(inp);
+        EXPECT_EQ(d.element_type, c.abaqus);
+        EXPECT_EQ(d.elements.size(), m.elements.size()) << what;
+        EXPECT_LE(d.max_entries, 16u) << what;
+        EXPECT_LE(d.max_length, 132u) << what;
+        const std::size_t nodes = m.points.size() + (hexmap::io::is_quadratic(c.type) ? o.mid_edge.points.size() : 0);
+        EXPECT_EQ(d.nodes.size(), nodes) << what;
+        const FebFile f = parse_feb(slurp(dir_ / "t.feb"));
+        EXPECT_EQ(f.elements_tag, std::string("<Elements type=\"") + c.febio + "\" name=\"Part1\">") << what;
+        EXPECT_EQ(f.nodes.size(), nodes) << what;
+        // quad8 facets on the outer surface of quadratic elements
+        ASSERT_EQ(f.surfaces.at("outer").size(), 32u);
+        EXPECT_EQ(f.surfaces.at("outer")[0].size(), hexmap::io::is_quadratic(c.type) ? 8u : 4u) << what;
+        const MshFile g = parse_msh(slurp(dir_ / "t.msh"));
+        EXPECT_EQ(g.types, std::set<long long>{c.gmsh}) << what;
+        EXPECT_EQ(g.nodes.size(), nodes) << what;
+        EXPECT_EQ(hexmap::io::parse_fe_element_type(hexmap::io::abaqus_element_name(c.type)), c.type);
+    }
+    EXPECT_EQ(hexmap::io::parse_fe_element_type("c3d20r"), FeElementType::c3d20r);
+    EXPECT_THROW(hexmap::io::parse_fe_element_type("c3d27"), hexmap::InvalidInput);
+    // One mid-edge node per edge of the 3 x 2 x 2 grid: 3 * 3 * 3 along x, 4 * 2 * 3 along y and
+    // 4 * 3 * 2 along z.
+    EXPECT_EQ(hexmap::make_mid_edge_nodes(m).nodes.points.size(), 27u + 24u + 24u);
+}
+
+/// Abaqus C3D20 (and FEBio hex20) nodes 9..20 as midpoints of 1-based corner pairs (Abaqus
+/// element library: "midside nodes 9-12 on the face 1-2-3-4, 13-16 on 5-6-7-8, 17-20 on the
+/// edges 1-5, 2-6, 3-7, 4-8").
+const std::array<std::array<int, 2>, 12> abaqus_c3d20_edges{{
+    {1, 2}, {2, 3}, {3, 4}, {4, 1}, {5, 6}, {6, 7}, {7, 8}, {8, 5}, {1, 5}, {2, 6}, {3, 7}, {4, 8},
+}};
+/// Gmsh's 20-node hexahedron (reference manual, node ordering), 1-based corners.
+const std::array<std::array<int, 2>, 12> gmsh_hex20_edges{{
+    {1, 2}, {1, 4}, {1, 5}, {2, 3}, {2, 6}, {3, 4}, {3, 7}, {4, 8}, {5, 6}, {5, 8}, {6, 7}, {7, 8},
+}};
+
+/// Checks that nodes 9..20 of `nodes_of` lie at the midpoints of `edges` and are new nodes
+/// numbered after the 8 corners.
+void expect_mid_edge_order(const std::map<long long, Vec3>& nodes, const std::vector<long long>& n,
+                           const std::array<std::array<int, 2>, 12>& edges, const std::string& what)
+{
+    ASSERT_EQ(n.size(), 20u) << what;
+    std::set<long long> mids;
+    for (std::size_t k = 0; k < 12; ++k) {
+        const Vec3 expected = 0.5 * (nodes.at(n[static_cast<std::size_t>(edges[k][0] - 1)]) +
+                                     nodes.at(n[static_cast<std::size_t>(edges[k][1] - 1)]));
+        EXPECT_LT((nodes.at(n[8 + k]) - expected).norm(), 1e-15) << what << ": node " << 9 + k;
+        mids.insert(n[8 + k]);
+    }
+    EXPECT_EQ(mids, (std::set<long long>{9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20})) << what;
+}
+
+TEST_F(FeExport, C3D20NodeOrderIsEachFormatsOwn)
+{
+    // A unit hex with distinct coordinates along each axis, so no two midpoints coincide.
+    const HexMesh m = hexmap::test::make_grid_mesh(1, 1, 1, Vec3(1, 2, 3), Vec3(2, 3.5, 5));
+    const FeExportOptions o = typed(m, FeElementType::c3d20);
+    hexmap::io::write_abaqus(dir_ / "one.inp", m, o);
+    hexmap::io::write_febio(dir_ / "one.feb", m, o);
+    hexmap::io::write_gmsh(dir_ / "one.msh", m, o);
+    const InpDeck d = parse_inp(slurp(dir_ / "one.inp"));
+    ASSERT_EQ(d.nodes_of_element.size(), 1u);
+    EXPECT_EQ(d.nodes.size(), 20u);
+    expect_mid_edge_order(d.nodes, d.nodes_of_element.at(1), abaqus_c3d20_edges, "Abaqus C3D20");
+    EXPECT_LE(d.max_entries, 16u);
+    for (double v : volumes(d.nodes, d.elements))
+        EXPECT_NEAR(v, 3.0, 1e-12);
+    const FebFile f = parse_feb(slurp(dir_ / "one.feb"));
+    expect_mid_edge_order(f.nodes, f.nodes_of_element.at(1), abaqus_c3d20_edges, "FEBio hex20");
+    const MshFile g = parse_msh(slurp(dir_ / "one.msh"));
+    ASSERT_EQ(g.cells.size(), 1u);
+    expect_mid_edge_order(g.nodes, g.cells.at(1).second, gmsh_hex20_edges, "Gmsh 17");
+
+    // The element line goes on over a second line: 16 entries (id and 15 nodes), then 5.
+    const std::string text = slurp(dir_ / "one.inp");
+    const auto at = text.find("*ELEMENT, TYPE=C3D20\n");
+    ASSERT_NE(at, std::string::npos);
+    const auto lines = lines_of(text.substr(at));
+    ASSERT_GE(lines.size(), 3u);
+    EXPECT_EQ(split(lines[1], ',').size(), 16u) << lines[1];
+    EXPECT_EQ(lines[1].back(), ',');
+    EXPECT_EQ(split(lines[2], ',').size(), 5u) << lines[2];
+
+    // The outer surface's quad8 facets: corners counter-clockwise from outside, then side midpoints.
+    ASSERT_EQ(f.surfaces.at("outer").size(), 6u);
+    for (const auto& q : f.surfaces.at("outer"))
+        for (std::size_t k = 0; k < 4; ++k)
+            EXPECT_LT((f.nodes.at(q[4 + k]) - 0.5 * (f.nodes.at(q[k]) + f.nodes.at(q[(k + 1) % 4]))).norm(), 1e-15);
+}
+
+TEST_F(FeExport, MeshioReadsQuadraticAbaqusAndGmshAsHexahedron20)
+{
+    int status = 0;
+    const std::string probe = hexmap::test::run_command("/usr/bin/python3 -c 'import meshio' 2>&1", status);
+    if (status != 0)
+        GTEST_SKIP() << "python3-meshio is not importable (" << probe << "): skipped";
+    const HexMesh m = small_mesh();
+    const FeExportOptions o = typed(m, FeElementType::c3d20);
+    // meshio keeps VTK's node order for hexahedron20: the corners, then the edges 0-1, 1-2, 2-3,
+    // 3-0, 4-5, 5-6, 6-7, 7-4, 0-4, 1-5, 2-6, 3-7.
+    const std::array<std::array<int, 2>, 12> vtk_edges{{
+        {0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7},
+    }};
+    const std::size_t last = m.elements.size() - 1;
+    std::vector<Vec3> expected;
+    for (int c : m.elements[last])
+        expected.push_back(m.points[static_cast<std::size_t>(c)]);
+    for (const auto& e : vtk_edges)
+        expected.push_back(0.5 * (expected[static_cast<std::size_t>(e[0])] + expected[static_cast<std::size_t>(e[1])]));
+    for (const char* name : {"q.inp", "q.msh"}) {
+        const fs::path p = dir_ / name;
+        hexmap::io::write_fe_mesh(p, m, o);
+        const std::string out = hexmap::test::run_command(
+            "/usr/bin/python3 -c \"import sys, meshio; m = meshio.read(sys.argv[1]); "
+            "c = [b for b in m.cells if b.type == 'hexahedron20']; "
+            "print(len(m.points), ','.join(sorted({b.type for b in m.cells})), sum(len(b.data) for b in c)); "
+            "print(' '.join(repr(float(v)) for i in c[-1].data[-1] for v in m.points[i]))\" '" +
+                p.string() + "' 2>&1",
+            status);
+        ASSERT_EQ(status, 0) << out;
+        const auto lines = lines_of(out);
+        ASSERT_GE(lines.size(), 2u) << out;
+        const std::string counts = lines[lines.size() - 2];
+        std::cout << "[ MESHIO   ] " << name << ": " << counts << "\n";
+        EXPECT_EQ(counts, std::to_string(m.points.size() + o.mid_edge.points.size()) + " hexahedron20 12") << out;
+        std::stringstream in(lines.back());
+        for (std::size_t k = 0; k < 20; ++k) {
+            Vec3 q;
+            in >> q[0] >> q[1] >> q[2];
+            EXPECT_LT((q - expected[k]).norm(), 1e-12) << name << ": node " << k << " of the last element";
+        }
+    }
+}
+
+/// A region of each kind and two materials on small_mesh(): the face x = lo.x (nodes and faces),
+/// the top layer of elements; block 0 in BONE_A, block 3 in BONE_B.
+FeExportOptions with_regions_and_materials(const HexMesh& m)
+{
+    FeExportOptions o;
+    hexmap::io::FeRegion fixed{"Fixed", {}, {}, {}};
+    for (std::size_t i = 0; i < m.points.size(); ++i)
+        if (m.points[i].x() == grid_lo.x())
+            fixed.nodes.push_back(static_cast<int>(i));
+    for (std::size_t e = 0; e < m.elements.size(); ++e)
+        if (e % 3 == 0)
+            fixed.faces.emplace_back(static_cast<int>(e), 0); // local face 0 is r = 0: x = lo.x
+    hexmap::io::FeRegion top{"top_layer", {}, {}, {}};
+    for (int e = 11; e >= 6; --e) // unsorted on purpose, and one repeat
+        top.elements.push_back(e);
+    top.elements.push_back(8);
+    o.regions = {fixed, top};
+    hexmap::io::FeMaterial a{"BONE_A", 17000, 0.3, 1.9e-9, {}};
+    hexmap::io::FeMaterial b{"bone_b", 500, 0.25, 0, {}};
+    for (std::size_t e = 0; e < m.elements.size(); ++e)
+        (m.block_of[e] == 0 ? a : b).elements.push_back(static_cast<int>(e));
+    o.materials = {a, b};
+    return o;
+}
+
+TEST_F(FeExport, RegionsAndMaterialsInEveryFormat)
+{
+    const HexMesh m = small_mesh();
+    const FeExportOptions o = with_regions_and_materials(m);
+    std::vector<long long> fixed_nodes, fixed_elements, top{7, 8, 9, 10, 11, 12}, a, b;
+    for (int v : o.regions[0].nodes)
+        fixed_nodes.push_back(v + 1);
+    for (const auto& [e, f] : o.regions[0].faces)
+        fixed_elements.push_back(e + 1);
+    for (int e : o.materials[0].elements)
+        a.push_back(e + 1);
+    for (int e : o.materials[1].elements)
+        b.push_back(e + 1);
+    ASSERT_EQ(fixed_nodes.size(), 9u);
+    ASSERT_EQ(fixed_elements.size(), 4u);
+
+    hexmap::io::write_abaqus(dir_ / "r.inp", m, o);
+    const std::string text = slurp(dir_ / "r.inp");
+    const InpDeck d = parse_inp(text);
+    EXPECT_EQ(d.nsets.at("Fixed"), fixed_nodes);
+    EXPECT_EQ(d.elsets.at("top_layer"), top);
+    ASSERT_TRUE(d.surfaces.count("Fixed"));
+    for (const auto& [e, label] : d.surfaces.at("Fixed"))
+        EXPECT_EQ(label, "S6") << "element " << e; // r = 0 is Abaqus face 6 (4-8-5-1)
+    EXPECT_EQ(d.surfaces.at("Fixed").size(), 4u);
+    EXPECT_EQ(d.elsets.at("BONE_A"), a);
+    EXPECT_EQ(d.elsets.at("bone_b"), b);
+    EXPECT_EQ(d.elastic.at("BONE_A"), (std::vector<double>{17000, 0.3}));
+    EXPECT_EQ(d.elastic.at("bone_b"), (std::vector<double>{500, 0.25}));
+    EXPECT_EQ(d.density.at("BONE_A"), std::vector<double>{1.9e-9});
+    EXPECT_EQ(d.density.count("bone_b"), 0u); // density 0: not written
+    EXPECT_EQ(d.section_material, (std::map<std::string, std::string>{{"BONE_A", "BONE_A"}, {"bone_b", "bone_b"}}));
+    EXPECT_EQ(text.find("*STEP"), std::string::npos);
+    // abaqus_text is the same text, for a caller that adds a step.
+    EXPECT_EQ(hexmap::io::abaqus_text(m, o), text);
+
+    hexmap::io::write_febio(dir_ / "r.feb", m, o);
+    const std::string feb = slurp(dir_ / "r.feb");
+    const FebFile f = parse_feb(feb);
+    EXPECT_EQ(f.node_sets.at("Fixed"), fixed_nodes);
+    EXPECT_EQ(f.element_sets.at("top_layer"), top);
+    EXPECT_EQ(f.surfaces.at("Fixed").size(), 4u);
+    EXPECT_EQ(f.elements.size(), m.elements.size());
+    for (std::size_t e = 0; e < m.elements.size(); ++e) // ids kept, one part per material
+        EXPECT_EQ(f.part_of.at(static_cast<long long>(e) + 1), m.block_of[e] == 0 ? "BONE_A" : "bone_b");
+    EXPECT_EQ(f.domains, (std::vector<std::string>{"<SolidDomain name=\"BONE_A\" mat=\"BONE_A\"/>",
+                                                   "<SolidDomain name=\"bone_b\" mat=\"bone_b\"/>"}));
+    EXPECT_NE(feb.find("<material id=\"1\" name=\"BONE_A\" type=\"isotropic elastic\">\n\t\t\t<density>1.9e-09</density>"
+                       "\n\t\t\t<E>17000</E>\n\t\t\t<v>0.3</v>"),
+              std::string::npos);
+    EXPECT_LT(feb.find("<Material>"), feb.find("<Mesh>"));
+    EXPECT_LT(feb.find("</Mesh>"), feb.find("<MeshDomains>"));
+    int status = 0;
+    const std::string xml = hexmap::test::run_command(
+        "/usr/bin/python3 -c \"import sys, xml.etree.ElementTree as E; r = E.parse(sys.argv[1]).getroot(); "
+        "print(len(r.find('Material')), len(r.find('MeshDomains')), len(r.find('Mesh').findall('Elements')))\" '" +
+            (dir_ / "r.feb").string() + "' 2>&1",
+        status);
+    if (status == 0)
+        EXPECT_EQ(xml, "2 2 2\n");
+
+    hexmap::io::write_gmsh(dir_ / "r.msh", m, o);
+    const MshFile g = parse_msh(slurp(dir_ / "r.msh"));
+    // Blocks 0 and 3 take tags 1 and 4; the regions 5 and 6 (top_layer has elements only: not carried).
+    EXPECT_EQ(g.all_names, (std::map<std::pair<int, int>, std::string>{{{3, 1}, "\"BLOCK_0\""},
+                                                                        {{3, 4}, "\"BLOCK_3\""},
+                                                                        {{2, 5}, "\"Fixed\""},
+                                                                        {{0, 5}, "\"Fixed\""}}));
+    EXPECT_EQ(g.cells.size(), m.elements.size() + 4 + 9);
+    std::vector<long long> points;
+    std::set<NodeSet> quads;
+    for (const auto& [id, cell] : g.cells) {
+        if (cell.first == 15) {
+            points.push_back(cell.second[0]);
+            EXPECT_EQ(g.tags.at(id), std::make_pair(5LL, 5LL));
+        }
+        if (cell.first == 3)
+            quads.insert(NodeSet(cell.second.begin(), cell.second.end()));
+        if (cell.first == 5)
+            EXPECT_LE(id, static_cast<long long>(m.elements.size())); // the hexes first
+    }
+    EXPECT_EQ(points, fixed_nodes);
+    std::set<NodeSet> expected_quads;
+    for (const auto& [e, f] : o.regions[0].faces) {
+        NodeSet q;
+        for (int c : hexmap::hex::faces[0])
+            q.insert(m.elements[static_cast<std::size_t>(e)][static_cast<std::size_t>(c)] + 1);
+        expected_quads.insert(q);
+    }
+    EXPECT_EQ(quads, expected_quads);
+}
+
+TEST_F(FeExport, QuadraticNodeSetsHoldTheMidEdgeNodesOfTheirEdges)
+{
+    // The face x = lo.x of the 3 x 2 x 2 grid: 9 corner nodes and 12 edges between them.
+    const HexMesh m = small_mesh();
+    FeExportOptions o = with_regions_and_materials(m);
+    const FeExportOptions q = typed(m, FeElementType::c3d20);
+    o.element_type = q.element_type;
+    o.mid_edge = q.mid_edge;
+    hexmap::io::write_abaqus(dir_ / "q.inp", m, o);
+    const InpDeck d = parse_inp(slurp(dir_ / "q.inp"));
+    const auto& fixed = d.nsets.at("Fixed");
+    EXPECT_EQ(fixed.size(), 9u + 12u);
+    for (long long id : fixed)
+        EXPECT_EQ(d.nodes.at(id).x(), grid_lo.x()) << "node " << id;
+    // SURFACE: every corner and mid-edge node on the boundary of the grid's box.
+    std::size_t on_box = 0;
+    const hexmap::BoundingBox box = hexmap::bounding_box(m.points);
+    for (const auto& [id, p] : d.nodes)
+        on_box += ((p - box.min).cwiseAbs().minCoeff() < 1e-9 || (p - box.max).cwiseAbs().minCoeff() < 1e-9) ? 1 : 0;
+    EXPECT_EQ(d.nsets.at("SURFACE").size(), on_box);
+    EXPECT_LE(d.max_entries, 16u);
+    EXPECT_LE(d.max_length, 132u);
+}
+
+TEST_F(FeExport, BadRegionsMaterialsOrMidEdgeNodesThrowAndLeaveNoFile)
+{
+    const HexMesh good = small_mesh();
+    struct Case {
+        const char* what;
+        std::function<void(FeExportOptions&)> spoil;
+        const char* message;
+    };
+    const std::vector<Case> cases{
+        {"region name", [](FeExportOptions& o) { o.regions[0].name = "fixed end"; }, "region name 'fixed end'"},
+        {"region name digit", [](FeExportOptions& o) { o.regions[0].name = "1fixed"; }, "region name '1fixed'"},
+        {"reserved name", [](FeExportOptions& o) { o.regions[1].name = "outer"; }, "'outer' is one the writer uses"},
+        {"block name", [](FeExportOptions& o) { o.regions[1].name = "BLOCK_7"; }, "'BLOCK_7' is one the writer uses"},
+        {"same name", [](FeExportOptions& o) { o.materials[1].name = "FIXED"; }, "'FIXED' is used twice"},
+        {"empty region", [](FeExportOptions& o) { o.regions.push_back({"nothing", {}, {}, {}}); }, "'nothing' is empty"},
+        {"region node", [](FeExportOptions& o) { o.regions[0].nodes.push_back(36); }, "has node 36"},
+        {"region element", [](FeExportOptions& o) { o.regions[1].elements.push_back(-1); }, "has element -1"},
+        {"region face", [](FeExportOptions& o) { o.regions[0].faces.emplace_back(2, 6); }, "has face (2, 6)"},
+        {"uncovered element", [](FeExportOptions& o) { o.materials[1].elements.pop_back(); }, "element 11 is in no material"},
+        {"two materials", [](FeExportOptions& o) { o.materials[1].elements.push_back(0); }, "element 0 is in two materials"},
+        {"material element", [](FeExportOptions& o) { o.materials[0].elements.push_back(12); }, "has element 12"},
+        {"modulus", [](FeExportOptions& o) { o.materials[0].youngs_modulus = 0; }, "Young's modulus"},
+        {"poisson", [](FeExportOptions& o) { o.materials[0].poisson_ratio = 0.5; }, "Poisson's ratio"},
+        {"density", [](FeExportOptions& o) { o.materials[0].density = -1; }, "density"},
+        {"no mid-edge nodes", [](FeExportOptions& o) { o.element_type = FeElementType::c3d20r; }, "mid_edge"},
+        {"short mid-edge nodes",
+         [&good](FeExportOptions& o) {
+             o.element_type = FeElementType::c3d20;
+             o.mid_edge = hexmap::make_mid_edge_nodes(good).nodes;
+             o.mid_edge.of_element.pop_back();
+         },
+         "mid_edge has nodes for 11 elements"},
+        {"bad mid-edge index",
+         [&good](FeExportOptions& o) {
+             o.element_type = FeElementType::c3d20;
+             o.mid_edge = hexmap::make_mid_edge_nodes(good).nodes;
+             o.mid_edge.points.pop_back();
+         },
+         "refers to mid-edge node"},
+        {"reduced C3D8I", [](FeExportOptions& o) { o.element_type = FeElementType::c3d8i; o.reduced_integration = true; }, "C3D8I"},
+    };
+    for (const char* ext : {".inp", ".feb", ".msh"}) {
+        const fs::path kept = dir_ / (std::string("kept") + ext);
+        hexmap::io::write_fe_mesh(kept, good, with_regions_and_materials(good));
+        const std::string before = slurp(kept);
+        for (const Case& c : cases) {
+            FeExportOptions o = with_regions_and_materials(good);
+            c.spoil(o);
+            for (const fs::path& p : {dir_ / (std::string("new") + ext), kept}) {
+                try {
+                    hexmap::io::write_fe_mesh(p, good, o);
+                    ADD_FAILURE() << c.what << " " << ext << ": no exception";
+                } catch (const IoError& e) {
+                    EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
+                    EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << c.what << ": " << e.what();
+                }
+            }
+        }
+        EXPECT_FALSE(fs::exists(dir_ / (std::string("new") + ext)));
+        EXPECT_EQ(slurp(kept), before);
+    }
+    EXPECT_EQ(files_in_dir(), 3u);
+    FeExportOptions o = with_regions_and_materials(good);
+    o.regions[0].name = "x y";
+    try {
+        (void)hexmap::io::abaqus_text(good, o, "deck_name.inp");
+        ADD_FAILURE() << "abaqus_text: no exception";
+    } catch (const IoError& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("deck_name.inp: cannot write: region name 'x y'", 0), 0u) << e.what();
+    }
 }
 
 } // namespace

@@ -8,6 +8,7 @@
 #include "hexmap/algorithms/improvement/improvement.h"
 #include "hexmap/algorithms/morph/mapping.h"
 #include "hexmap/algorithms/meshing/meshing.h"
+#include "hexmap/algorithms/meshing/quadratic.h"
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/mesh_io.h"
@@ -30,18 +31,25 @@ struct MeshArgs {
     bool fix_seeds = false, no_improve = false, allow_inverted = false, reduced = false, force = false, no_fit = false,
          no_pillow = false;
     std::string projection = "closest";
+    std::string element_type; ///< empty: c3d8, or c3d8r with --c3d8r
     double target_min_sj = 0.5;
     int improve_rounds = default_improve_rounds();
 };
 
-void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, const std::vector<char>& surface_nodes,
-                   bool reduced)
+void write_outputs(const std::vector<fs::path>& outputs, const HexMesh& mesh, const io::FeExportOptions& fe)
 {
     io::MeshWriteOptions wo;
-    wo.fe.reduced_integration = reduced;
-    wo.fe.surface_nodes = surface_nodes;
+    wo.fe = fe;
     for (const fs::path& p : outputs)
         io::write_hex_mesh(p, mesh, wo);
+}
+
+/// The element type of --element-type, --c3d8r being a synonym of `--element-type c3d8r`.
+io::FeElementType element_type_of(const std::string& name, bool c3d8r)
+{
+    if (c3d8r && !name.empty() && io::parse_fe_element_type(name) != io::FeElementType::c3d8r)
+        throw CommandError(usage_error, "--c3d8r and --element-type " + name + " disagree: give one of them");
+    return c3d8r ? io::FeElementType::c3d8r : name.empty() ? io::FeElementType::c3d8 : io::parse_fe_element_type(name);
 }
 
 /// Mesh outputs must have a mesh format's extension; none of them nor the report may exist
@@ -58,6 +66,7 @@ void check_mesh_outputs(const std::vector<fs::path>& outputs, const fs::path& re
 
 int run_mesh(const MeshArgs& a, const Console& con)
 {
+    const io::FeElementType element_type = element_type_of(a.element_type, a.reduced);
     check_mesh_outputs(a.outputs, a.report, a.force);
     json report;
     report["hexmap_version"] = hexmap::version;
@@ -130,6 +139,27 @@ int run_mesh(const MeshArgs& a, const Console& con)
     report["nodes"] = m.mesh.points.size();
     report["elements"] = m.mesh.elements.size();
 
+    io::FeExportOptions fe;
+    fe.element_type = element_type;
+    fe.surface_nodes = m.surface_node;
+    report["element_type"] = io::abaqus_element_name(element_type);
+    if (is_quadratic(element_type)) {
+        con(MessageKind::stage, "mid-edge nodes");
+        MidEdgeOptions qo;
+        qo.surface = &index;
+        qo.surface_nodes = m.surface_node;
+        MidEdgeResult q = make_mid_edge_nodes(m.mesh, qo);
+        report["mid_edge_nodes"] = {{"count", q.nodes.points.size()},
+                                    {"boundary", q.boundary_edges},
+                                    {"projected", q.projected},
+                                    {"kept_straight", q.kept_straight},
+                                    {"max_move_mm", q.max_move}};
+        fe.mid_edge = std::move(q.nodes);
+        if (q.kept_straight > 0)
+            con(MessageKind::warning, std::to_string(q.kept_straight) +
+                                          " boundary mid-edge node(s) kept straight: on the surface they would "
+                                          "invert an element");
+    }
     const QualitySummary& last = qs.back();
     if (!a.report.empty()) // written even when a goal is missed: it says where
         write_json(a.report, report);
@@ -140,7 +170,7 @@ int run_mesh(const MeshArgs& a, const Console& con)
                                             "; no mesh written (--allow-inverted writes it anyway) " +
                                             see_report(a.report));
     con(MessageKind::stage, "write");
-    write_outputs(a.outputs, m.mesh, m.surface_node, a.reduced);
+    write_outputs(a.outputs, m.mesh, fe);
     if (!con.quiet) {
         std::vector<const SurfaceFidelity*> f(qs.size(), nullptr);
         f.back() = &fid;
@@ -243,7 +273,7 @@ int run_improve(const ImproveArgs& a, const Console& con)
                                             " element(s) are still inverted; no mesh written " + see_report(a.report));
     }
     con(MessageKind::stage, "write");
-    write_outputs(a.outputs, mesh, {}, false);
+    write_outputs(a.outputs, mesh, {});
     if (!a.report.empty())
         write_json(a.report, {{"hexmap_version", hexmap::version},
                               {"before", quality_json(q0)},
@@ -297,7 +327,12 @@ void add_mesh_command(CLI::App& app, const Console& con, std::vector<Command>& o
     c->add_option("--target-min-sj", a->target_min_sj, "improvement goal for the minimum scaled Jacobian")
         ->check(CLI::Range(0.0, 0.99))
         ->capture_default_str();
-    c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
+    c->add_option("--element-type", a->element_type,
+                  "element formulation of .inp/.feb/.msh outputs: c3d8 (default), c3d8r (reduced integration), "
+                  "c3d8i (incompatible modes: right in bending), c3d20 or c3d20r (20 nodes, the mid-edge nodes "
+                  "of the boundary put on the surface; .vtu/.vtk outputs stay linear)")
+        ->check(CLI::IsMember({"c3d8", "c3d8r", "c3d8i", "c3d20", "c3d20r"}, CLI::ignore_case));
+    c->add_flag("--c3d8r", a->reduced, "same as --element-type c3d8r");
     c->add_option("-o,--output", a->outputs, "mesh file(s): .vtu .vtk .inp .feb .msh (repeat -o for several)")->required();
     c->add_option("--report", a->report, "JSON report of every figure");
     c->add_flag("-f,--force", a->force, "overwrite existing output files");

@@ -83,6 +83,8 @@ struct RunArgs {
     bool keep_failed = false; ///< a failed run writes failed-mesh.vtu and failed-blocks.vtk (or the inverted blocks)
     bool no_give_up = false;  ///< improvement runs every round even when the first leaves many elements inverted
     std::string mirror; ///< "", "x", "y" or "z": mirror the target first, the results back
+    std::string element_type; ///< empty: c3d8, or c3d8r with --c3d8r
+    std::vector<std::string> formats{"inp"}; ///< of the finite-element files: inp, feb, msh
 };
 
 bool draw_figures(const workflow::FigureFiles& f, const Console& con)
@@ -112,7 +114,15 @@ int run_run(const RunArgs& a, const Console& con)
     o.give_up = !a.no_give_up;
     o.max_misfit_percent = a.max_misfit;
     o.goals = {a.goal_min_sj, a.goal_fit_mean, a.goal_fit_p99, a.goal_max_edge_ratio};
-    o.reduced_integration = a.reduced;
+    if (a.reduced && !a.element_type.empty() && io::parse_fe_element_type(a.element_type) != io::FeElementType::c3d8r)
+        throw CommandError(usage_error, "--c3d8r and --element-type " + a.element_type + " disagree: give one of them");
+    o.element_type = a.reduced ? io::FeElementType::c3d8r
+                     : a.element_type.empty() ? io::FeElementType::c3d8
+                                              : io::parse_fe_element_type(a.element_type);
+    o.fe_formats.clear();
+    for (const std::string& f : a.formats) // each once, in the order given
+        if (std::find(o.fe_formats.begin(), o.fe_formats.end(), f) == o.fe_formats.end())
+            o.fe_formats.push_back(f);
     o.force = a.force;
     o.keep_failed = a.keep_failed;
     if (!a.no_figures)
@@ -126,6 +136,9 @@ int run_run(const RunArgs& a, const Console& con)
         return code;
     }
     const PipelineResult& p = r.result;
+    std::string fe_files;
+    for (const std::string& f : o.fe_formats)
+        fe_files += " mesh." + f;
     if (!con.quiet) {
         std::printf("%s", quality_table({"after meshing", "after improvement"}, {p.quality_meshed, p.quality_improved},
                                         {nullptr, &p.fidelity})
@@ -134,9 +147,9 @@ int run_run(const RunArgs& a, const Console& con)
         for (const auto& t : p.timings)
             total += t.seconds;
         std::printf("time %.2f s from mapping to quality, %.2f s in all (reading, writing%s); results in %s/ "
-                    "(blocks.vtk mesh.vtu mesh.inp report.json report.md%s)\n",
+                    "(blocks.vtk mesh.vtu%s report.json report.md%s)\n",
                     total, r.seconds, a.no_figures ? "" : ", figures", a.outdir.string().c_str(),
-                    a.no_figures ? "" : " figures/");
+                    fe_files.c_str(), a.no_figures ? "" : " figures/");
     }
     if (r.status == workflow::RunStatus::pass) {
         std::printf("verdict: PASS (valid mesh, min scaled Jacobian %.4f, max edge ratio %.1f, boundary on the "
@@ -235,7 +248,18 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_flag("--keep-failed", a->keep_failed,
                 "when elements stay inverted after improvement, write the mesh as failed-mesh.vtu (and "
                 "failed-blocks.vtk) for inspection, and when blocks invert in mapping (or in the pillowed structure, whose block ids they then are), those blocks as failed-blocks.vtk; run-failed.json lists the worst elements or inverted blocks either way");
-    c->add_flag("--c3d8r", a->reduced, "Abaqus: reduced-integration C3D8R elements");
+    c->add_option("--element-type", a->element_type,
+                  "element formulation of the finite-element files: c3d8 (default), c3d8r (reduced integration), "
+                  "c3d8i (incompatible modes: right in bending), c3d20 or c3d20r (20 nodes, the boundary's "
+                  "mid-edge nodes put on the target; mesh.vtu stays linear)")
+        ->check(CLI::IsMember({"c3d8", "c3d8r", "c3d8i", "c3d20", "c3d20r"}, CLI::ignore_case));
+    c->add_flag("--c3d8r", a->reduced, "same as --element-type c3d8r");
+    c->add_option("--format", a->formats,
+                  "finite-element files to write, comma-separated: inp (mesh.inp, Abaqus/CalculiX), feb "
+                  "(mesh.feb, FEBio), msh (mesh.msh, Gmsh); mesh.vtu is always written")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"inp", "feb", "msh"}))
+        ->capture_default_str();
     c->add_flag("-f,--force", a->force, "replace earlier results in the output directory");
     out.push_back({c, [a, &con] { return run_run(*a, con); }});
 

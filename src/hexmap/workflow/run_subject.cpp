@@ -17,6 +17,7 @@
 #include "hexmap/algorithms/quality/connectivity_hash.h"
 #include "hexmap/algorithms/registration/mirror.h"
 #include "hexmap/algorithms/registration/registration.h"
+#include "hexmap/algorithms/meshing/quadratic.h"
 #include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/io.h"
@@ -28,8 +29,9 @@ namespace hexmap::workflow {
 
 namespace {
 
-const char* const result_files[] = {"blocks.vtk",  "mesh.vtu",        "mesh.inp",         "report.json",
-                                    "report.md",   "run-failed.json", "failed-mesh.vtu", "failed-blocks.vtk"};
+const char* const result_files[] = {"blocks.vtk",  "mesh.vtu",        "mesh.inp",        "mesh.feb",
+                                    "mesh.msh",    "report.json",     "report.md",       "run-failed.json",
+                                    "failed-mesh.vtu", "failed-blocks.vtk"};
 
 const char* const axis_names[] = {"x", "y", "z"};
 
@@ -177,7 +179,9 @@ json options_json(const RunOptions& a)
             {"max_misfit_percent", a.max_misfit_percent},
             {"improve_rounds", a.improve_rounds},
             {"no_give_up", !a.give_up},
-            {"c3d8r", a.reduced_integration}};
+            {"c3d8r", a.reduced_integration},
+            {"element_type", io::abaqus_element_name(a.element_type)},
+            {"fe_formats", a.fe_formats}};
 }
 
 /// The inverted blocks of a failed mapping or meshing: the worst 100, with where they are.
@@ -272,6 +276,9 @@ TemplateSurfaceFit template_surface_fit(const BlockStructure& blocks, const Tria
 
 RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
 {
+    for (const std::string& f : a.fe_formats)
+        if (f != "inp" && f != "feb" && f != "msh")
+            throw InvalidInput("unknown finite-element format '" + f + "' (use inp, feb or msh)");
     const auto started = std::chrono::steady_clock::now();
     RunOutcome out;
     auto finish = [&]() -> RunOutcome {
@@ -565,8 +572,21 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
     io::write_blocks(stage_dir / "blocks.vtk", r.map.blocks);
     io::MeshWriteOptions wo;
     wo.fe.reduced_integration = a.reduced_integration;
+    wo.fe.element_type = a.element_type;
     wo.fe.surface_nodes = r.mesh.surface_node;
-    io::write_hex_mesh(stage_dir / "mesh.inp", r.mesh.mesh, wo);
+    if (io::is_quadratic(a.element_type)) {
+        const SurfaceIndex on_target(target);
+        MidEdgeOptions qo;
+        qo.surface = &on_target;
+        qo.surface_nodes = r.mesh.surface_node;
+        MidEdgeResult q = make_mid_edge_nodes(r.mesh.mesh, qo);
+        rep["mid_edge_nodes"] = {{"count", q.nodes.points.size()}, {"boundary", q.boundary_edges},
+                                 {"projected", q.projected},       {"kept_straight", q.kept_straight},
+                                 {"max_move_mm", q.max_move}};
+        wo.fe.mid_edge = std::move(q.nodes);
+    }
+    for (const std::string& f : a.fe_formats)
+        io::write_hex_mesh(stage_dir / ("mesh." + f), r.mesh.mesh, wo);
     {
         // How far improvement moved each node from where mapping put it (mirroring keeps distances).
         io::CellArray moved{"moved_by_improvement_mm", 1, {}};

@@ -11,6 +11,7 @@
 
 #include "hexmap/algorithms/pipeline.h"
 #include "hexmap/core/progress.h"
+#include "hexmap/io/fe_export.h"
 
 namespace hexmap::workflow {
 
@@ -47,7 +48,12 @@ struct RunOptions {
     bool give_up = true;        ///< end improvement early when the first round leaves many inverted
     double max_misfit_percent = 4.0; ///< PipelineOptions::max_morph_residual_fraction, in percent
     RunGoals goals;
-    bool reduced_integration = false; ///< Abaqus C3D8R
+    bool reduced_integration = false; ///< Abaqus C3D8R (as element_type = c3d8r)
+    /// Element formulation of mesh.inp/.feb/.msh; for the quadratic types the boundary mid-edge
+    /// nodes go onto the target (make_mid_edge_nodes).
+    io::FeElementType element_type = io::FeElementType::c3d8;
+    /// Which finite-element files to write: "inp" (mesh.inp), "feb" (mesh.feb), "msh" (mesh.msh).
+    std::vector<std::string> fe_formats{"inp"};
     bool force = false;         ///< replace earlier results in `outdir`
     bool keep_failed = false;   ///< a failed run writes failed-mesh.vtu / failed-blocks.vtk
     /// Draws the pictures into FigureFiles::output_dir; returns false (with a warning through
@@ -84,11 +90,13 @@ struct RunOutcome {
 };
 
 /// Runs one subject. Results go to `outdir` through a staging directory, moved into place only
-/// when complete: `blocks.vtk`, `mesh.vtu`, `mesh.inp`, `report.json`, `report.md`, `figures/`; a
+/// when complete: `blocks.vtk`, `mesh.vtu`, `mesh.inp` (and/or `mesh.feb`, `mesh.msh`, as
+/// `fe_formats` asks), `report.json`, `report.md`, `figures/`; a
 /// failure after reading leaves only `run-failed.json` (and on request failed-*.vtk/vtu); a
 /// failure to read the inputs leaves nothing (an earlier result stays as it was). Earlier
 /// results are refused unless `force`.
-/// \throw IoError when `outdir` holds results and `force` is not set, or cannot be written.
+/// \throw IoError when `outdir` holds results and `force` is not set, or cannot be written;
+/// InvalidInput for an unknown entry of `fe_formats`.
 RunOutcome run_subject(const RunOptions& options, const ProgressCallback& progress = {});
 
 /// How well a template's blocks sit on a surface: a template is made on, or around, its own bone.
