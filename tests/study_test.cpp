@@ -1,7 +1,13 @@
 // Studies: regions picked by shapes, the template's frame carried onto a subject by the node
 // ids, study files read and refused, nodal forces and the CalculiX deck.
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <filesystem>
+#include <iostream>
 #include <string>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -10,6 +16,8 @@
 #include "hexmap/algorithms/study/frame.h"
 #include "hexmap/algorithms/study/regions.h"
 #include "hexmap/core/errors.h"
+#include "hexmap/core/hex.h"
+#include "hexmap/workflow/calculix.h"
 #include "hexmap/workflow/study.h"
 
 namespace {
@@ -207,6 +215,105 @@ TEST(StudyDeckTest, ForcesSpreadByAreaSumToTheLoadTurnedIntoTheSubjectsFrame)
     HexMesh other = subject;
     other.points.pop_back();
     EXPECT_THROW(hexmap::workflow::study_deck(study, regions, other, frame), hexmap::InvalidInput);
+}
+
+} // namespace
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A mirror image of a mesh: points mirrored in x, each element's nodes in mirrored local order
+/// (as `run --mirror-target` writes a mirrored subject), so that its volume stays positive.
+HexMesh mirrored(const HexMesh& m, const Mat3& turn)
+{
+    HexMesh out = m;
+    for (Vec3& p : out.points)
+        p = turn * Vec3(-p.x(), p.y(), p.z());
+    for (hexmap::Hex& h : out.elements)
+        h = {h[1], h[0], h[3], h[2], h[5], h[4], h[7], h[6]};
+    return out;
+}
+
+TEST(StudyDeckTest, RegionsCarriedOntoAMirroredSubjectKeepTheirFaces)
+{
+    const HexMesh ref = bar();
+    const auto study = hexmap::workflow::parse_study(bar_study(), "bar.json");
+    const auto regions = hexmap::workflow::pick_regions(study, ref);
+    const HexMesh subject = mirrored(ref, Mat3::Identity());
+    const auto carried = hexmap::workflow::carry_regions(regions, ref, subject);
+    ASSERT_EQ(carried.size(), regions.size());
+    for (std::size_t r = 0; r < regions.size(); ++r) {
+        EXPECT_EQ(carried[r].nodes, regions[r].nodes);
+        ASSERT_EQ(carried[r].faces.size(), regions[r].faces.size());
+        for (std::size_t k = 0; k < regions[r].faces.size(); ++k) {
+            const auto [e, f] = regions[r].faces[k];
+            const auto [e2, f2] = carried[r].faces[k];
+            EXPECT_EQ(e, e2);
+            std::array<int, 4> a{}, b{};
+            for (int i = 0; i < 4; ++i) {
+                a[static_cast<std::size_t>(i)] = ref.elements[static_cast<std::size_t>(e)][static_cast<std::size_t>(hexmap::hex::faces[static_cast<std::size_t>(f)][static_cast<std::size_t>(i)])];
+                b[static_cast<std::size_t>(i)] = subject.elements[static_cast<std::size_t>(e2)][static_cast<std::size_t>(hexmap::hex::faces[static_cast<std::size_t>(f2)][static_cast<std::size_t>(i)])];
+            }
+            std::sort(a.begin(), a.end());
+            std::sort(b.begin(), b.end());
+            EXPECT_EQ(a, b);
+        }
+    }
+    HexMesh other = subject;
+    std::swap(other.elements[0][0], other.elements[1][7]);
+    EXPECT_THROW(hexmap::workflow::carry_regions(regions, ref, other), hexmap::InvalidInput);
+}
+
+class StudySolveTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        if (hexmap::workflow::find_calculix().empty())
+            GTEST_SKIP() << "ccx (CalculiX) is not on PATH: skipped";
+        dir_ = fs::temp_directory_path() / ("hexmap_study_test_" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    fs::path dir_;
+};
+
+// The bar as a cantilever: 100 N across its tip, C3D8I. Beam theory (Timoshenko): P L^3 / (3 E I)
+// + P L / (k G A) = 4.0 + 0.03 mm. The same study on a turned mirror image of the bar must give
+// the same figures, since the load turns with the template's frame.
+TEST_F(StudySolveTest, CantileverBarMatchesBeamTheoryInAnyFrame)
+{
+    const HexMesh ref = bar();
+    json j = bar_study();
+    j["loads"][0]["force"] = json::array({100, 0, 0});
+    const auto study = hexmap::workflow::parse_study(j, "bar.json");
+    const auto r = hexmap::workflow::solve_study(study, ref, ref, dir_ / "same");
+    ASSERT_TRUE(r.converged) << r.message;
+    const double expected = 4.0 + 0.03;
+    std::cout << "[ STUDY    ] cantilever C3D8I: max displacement " << r.max_displacement << " mm, beam theory "
+              << expected << " mm; reaction balance " << r.balance << "; von Mises p95 " << r.von_mises_p95 << " MPa\n";
+    EXPECT_NEAR(r.max_displacement, expected, 0.03 * expected);
+    EXPECT_LT(r.balance, 1e-6);
+    EXPECT_LT((r.reaction + Vec3(100, 0, 0)).norm(), 1e-4);
+    EXPECT_GT(r.strain_energy, 0.0);
+    // Strain energy equals the work of the load, P * (mean tip deflection) / 2, which is close to P d / 2.
+    EXPECT_NEAR(r.strain_energy, 0.5 * 100 * r.max_displacement, 0.05 * 0.5 * 100 * r.max_displacement);
+    for (const char* f : {"study.inp", "results.json", "results.vtu"})
+        EXPECT_TRUE(fs::exists(dir_ / "same" / f)) << f;
+
+    const HexMesh subject = mirrored(ref, rotation_about(Vec3(1, 1, 0), 1.1));
+    const auto m = hexmap::workflow::solve_study(study, ref, subject, dir_ / "mirrored");
+    ASSERT_TRUE(m.converged) << m.message;
+    EXPECT_TRUE(m.frame.mirrored);
+    EXPECT_NEAR(m.max_displacement, r.max_displacement, 1e-6 * r.max_displacement);
+    EXPECT_NEAR(m.von_mises_p95, r.von_mises_p95, 1e-5 * r.von_mises_p95);
+    EXPECT_LT(m.balance, 1e-6);
+
+    // Results are not replaced unless asked.
+    EXPECT_THROW(hexmap::workflow::solve_study(study, ref, ref, dir_ / "same"), hexmap::IoError);
+    hexmap::workflow::SolveStudyOptions again;
+    again.force = true;
+    EXPECT_TRUE(hexmap::workflow::solve_study(study, ref, ref, dir_ / "same", again).converged);
 }
 
 } // namespace

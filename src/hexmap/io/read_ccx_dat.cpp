@@ -134,12 +134,16 @@ std::optional<Header> header_of(std::string_view line, std::size_t i, const std:
 std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& name)
 {
     std::vector<DatBlock> out;
-    std::optional<Header> open; // the table rows go to
-    std::size_t width = 0;      // values per row of the open table; 0 before its first row
+    // The table rows go to (a plain flag beside it: GCC 12 warns falsely of an uninitialised
+    // string inside std::optional<Header> here).
+    Header open;
+    bool is_open = false;
+    std::size_t width = 0; // values per row of the open table; 0 before its first row
     auto close = [&]() {
-        if (open)
-            out.push_back(std::move(open->block));
-        open.reset();
+        if (is_open)
+            out.push_back(std::move(open.block));
+        open = Header{};
+        is_open = false;
         width = 0;
     };
     std::size_t b = 0;
@@ -159,7 +163,8 @@ std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& na
             continue;
         if (auto h = header_of(line, i, name)) {
             close();
-            open = std::move(h);
+            open = std::move(*h);
+            is_open = true;
             continue;
         }
         const auto v = numbers(t);
@@ -167,12 +172,12 @@ std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& na
             close(); // text that is not a table of the prints ends the open one
             continue;
         }
-        if (!open)
+        if (!is_open)
             continue;
-        const std::size_t ids = open->ids;
+        const std::size_t ids = open.ids;
         if (v->size() <= ids)
             detail::fail(name, "line " + std::to_string(i + 1) + ": a row of " + std::to_string(v->size()) +
-                                   " numbers in the table of line " + std::to_string(open->block.line) +
+                                   " numbers in the table of line " + std::to_string(open.block.line) +
                                    ", which has " + std::to_string(ids) + " id column(s) before its values");
         DatRow r;
         for (std::size_t k = 0; k < ids; ++k) {
@@ -190,9 +195,9 @@ std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& na
             width = r.values.size();
         else if (r.values.size() != width)
             detail::fail(name, "line " + std::to_string(i + 1) + ": a row of " + std::to_string(r.values.size()) +
-                                   " values in the table of line " + std::to_string(open->block.line) +
+                                   " values in the table of line " + std::to_string(open.block.line) +
                                    " whose rows have " + std::to_string(width));
-        open->block.rows.push_back(std::move(r));
+        open.block.rows.push_back(std::move(r));
     }
     close();
     return out;
