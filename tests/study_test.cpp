@@ -13,12 +13,18 @@
 #include <nlohmann/json.hpp>
 
 #include "fe_test_util.h"
+#include "hexmap/algorithms/pipeline.h"
+#include "hexmap/algorithms/quality/surface_check.h"
+#include "hexmap/algorithms/registration/mirror.h"
+#include "hexmap/algorithms/templates/voxel_blocks.h"
+#include "hexmap/io/io.h"
 #include "hexmap/algorithms/study/frame.h"
 #include "hexmap/algorithms/study/regions.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/core/hex.h"
 #include "hexmap/workflow/calculix.h"
 #include "hexmap/workflow/study.h"
+#include "test_data.h"
 
 namespace {
 
@@ -200,10 +206,12 @@ TEST(StudyDeckTest, ForcesSpreadByAreaSumToTheLoadTurnedIntoTheSubjectsFrame)
     ASSERT_EQ(forces.size(), 9u);
     for (const auto& [n, f] : forces) {
         const int centre = 1 + 3 * (1 + 3 * 10), corner = 0 + 3 * (0 + 3 * 10);
-        if (n == centre)
+        if (n == centre) {
             EXPECT_LT((f - map * Vec3(25, 0, -12.5)).norm(), 1e-9);
-        if (n == corner)
+        }
+        if (n == corner) {
             EXPECT_LT((f - map * Vec3(100, 0, -50) / 16.0).norm(), 1e-9);
+        }
     }
 
     const std::string deck = hexmap::workflow::study_deck(study, regions, subject, frame);
@@ -314,6 +322,137 @@ TEST_F(StudySolveTest, CantileverBarMatchesBeamTheoryInAnyFrame)
     hexmap::workflow::SolveStudyOptions again;
     again.force = true;
     EXPECT_TRUE(hexmap::workflow::solve_study(study, ref, ref, dir_ / "same", again).converged);
+}
+
+} // namespace
+
+
+namespace {
+
+hexmap::TriangleSurface load_bone(const std::filesystem::path& p)
+{
+    hexmap::TriangleSurface s = hexmap::io::read_surface(p);
+    hexmap::prepare_surface(s, p.string());
+    return s;
+}
+
+/// Least-squares sphere through points (algebraic fit), refined on the points within 2 mm of it.
+std::pair<Vec3, double> fit_sphere(std::vector<Vec3> pts)
+{
+    Vec3 c = Vec3::Zero();
+    double radius = 0;
+    for (int round = 0; round < 4; ++round) {
+        Eigen::MatrixXd a(static_cast<Eigen::Index>(pts.size()), 4);
+        Eigen::VectorXd b(static_cast<Eigen::Index>(pts.size()));
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+            const auto k = static_cast<Eigen::Index>(i);
+            a.row(k) << 2 * pts[i].x(), 2 * pts[i].y(), 2 * pts[i].z(), 1.0;
+            b(k) = pts[i].squaredNorm();
+        }
+        const Eigen::Vector4d x = a.colPivHouseholderQr().solve(b);
+        c = x.head<3>();
+        radius = std::sqrt(x(3) + c.squaredNorm());
+        std::vector<Vec3> near;
+        for (const Vec3& p : pts)
+            if (std::abs((p - c).norm() - radius) < 2.0)
+                near.push_back(p);
+        if (near.size() < 20)
+            break;
+        pts = near;
+    }
+    return {c, radius};
+}
+
+// The example study's HEAD and DISTAL regions, picked once on the TLEM2 template meshed on its own
+// bone, land on the head and the distal end of other femurs (a right one, and a left one meshed
+// mirrored): the head found on each subject's own surface by a sphere fit, the distal end by its
+// long axis. The study is then solved on one of them.
+TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
+{
+    HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
+    HEXMAP_REQUIRE_SHARED(icl, "femur/staple_ICL_MRI_femur_r.stl");
+    HEXMAP_REQUIRE_SHARED(mc22_l, "femur/staple_MC22_femur_l.stl");
+    const auto study = hexmap::workflow::read_study(fs::path(HEXMAP_SOURCE_DIR) / "examples/studies/femur_head_load.json");
+    const hexmap::TriangleSurface ts = load_bone(tlem);
+    hexmap::VoxelOptions vo;
+    vo.block_size = 8;
+    const auto t = hexmap::make_voxel_blocks(ts, vo);
+    ASSERT_EQ(t.inverted_blocks, 0);
+    const auto ref = hexmap::run_pipeline(t.blocks, &ts, ts);
+    ASSERT_EQ(ref.failed_stage, hexmap::PipelineStage::none) << ref.failure;
+    const HexMesh& reference = ref.mesh.mesh;
+    const auto regions = hexmap::workflow::pick_regions(study, reference);
+    ASSERT_EQ(regions.size(), 2u);
+    const auto& distal = regions[0].name == "DISTAL" ? regions[0] : regions[1];
+    const auto& head = regions[0].name == "HEAD" ? regions[0] : regions[1];
+    ASSERT_GT(head.nodes.size(), 10u);
+    ASSERT_GT(distal.nodes.size(), 100u);
+
+    const hexmap::TriangleSurface subjects[] = {load_bone(icl),
+                                                hexmap::transformed(load_bone(mc22_l), hexmap::mirror_transform(0))};
+    HexMesh solved;
+    for (const auto& s : subjects) {
+        const auto run = hexmap::run_pipeline(t.blocks, &ts, s);
+        ASSERT_EQ(run.failed_stage, hexmap::PipelineStage::none) << run.failure;
+        const HexMesh& m = run.mesh.mesh;
+        ASSERT_EQ(m.points.size(), reference.points.size());
+        // The subject's own long axis (first principal axis of its surface), pointing to the head.
+        Vec3 c = Vec3::Zero();
+        for (const Vec3& p : s.points)
+            c += p;
+        c /= static_cast<double>(s.points.size());
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (const Vec3& p : s.points)
+            cov += (p - c) * (p - c).transpose();
+        Vec3 axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(2);
+        Vec3 head_centroid = Vec3::Zero();
+        for (int n : head.nodes)
+            head_centroid += m.points[static_cast<std::size_t>(n)];
+        head_centroid /= static_cast<double>(head.nodes.size());
+        if ((head_centroid - c).dot(axis) < 0)
+            axis = -axis;
+        double lo = 1e300, hi = -1e300;
+        for (const Vec3& p : s.points) {
+            lo = std::min(lo, (p - c).dot(axis));
+            hi = std::max(hi, (p - c).dot(axis));
+        }
+        const double length = hi - lo;
+        // The head: a sphere fitted to the subject's surface about the region's nodes.
+        std::vector<Vec3> around;
+        for (const Vec3& p : s.points)
+            if ((p - head_centroid).norm() < 30)
+                around.push_back(p);
+        const auto [centre, radius] = fit_sphere(around);
+        double off = 0;
+        for (int n : head.nodes)
+            off = std::max(off, std::abs((m.points[static_cast<std::size_t>(n)] - centre).norm() - radius));
+        double distal_top = -1e300;
+        for (int n : distal.nodes)
+            distal_top = std::max(distal_top, (m.points[static_cast<std::size_t>(n)] - c).dot(axis) - lo);
+        std::printf("[ STUDY    ] HEAD: %zu nodes at most %.2f mm off the head's sphere (radius %.1f mm), %.0f%% up "
+                    "the bone; DISTAL: %zu nodes up to %.0f mm (%.0f%%) from the distal end\n",
+                    head.nodes.size(), off, radius, 100 * ((head_centroid - c).dot(axis) - lo) / length,
+                    distal.nodes.size(), distal_top, 100 * distal_top / length);
+        EXPECT_GT(radius, 17.0);
+        EXPECT_LT(radius, 30.0);
+        EXPECT_LT(off, 2.0);
+        EXPECT_GT((head_centroid - c).dot(axis) - lo, 0.9 * length);
+        EXPECT_LT(distal_top, 0.15 * length);
+        solved = m;
+    }
+    if (hexmap::workflow::find_calculix().empty())
+        GTEST_SKIP() << "ccx (CalculiX) is not on PATH: the solve is skipped";
+    const fs::path dir = fs::temp_directory_path() / ("hexmap_study_femur_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const auto r = hexmap::workflow::solve_study(study, reference, solved, dir);
+    fs::remove_all(dir);
+    ASSERT_TRUE(r.converged) << r.message;
+    EXPECT_LT(r.balance, 1e-3);
+    EXPECT_NEAR(r.applied_force.norm(), 2000, 1.0);
+    EXPECT_GT(r.max_displacement, 0.0);
+    std::printf("[ STUDY    ] femur (MC22 left, mirrored): max displacement %.2f mm, von Mises p95 %.1f MPa, "
+                "balance %.1e, ccx %.1f s\n",
+                r.max_displacement, r.von_mises_p95, r.balance, r.seconds);
 }
 
 } // namespace

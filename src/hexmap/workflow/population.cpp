@@ -259,6 +259,17 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
                 t += v.get<double>();
         s.time_s = t;
     }
+    if (fs::exists(s.outdir / "study" / "results.json")) {
+        try {
+            const json st = read_json(s.outdir / "study" / "results.json");
+            s.study_status = st.value("converged", false) ? "converged" : "not_converged";
+            s.study_max_displacement_mm = number_at(st, "max_displacement_mm");
+            s.study_von_mises_p95_mpa = number_at(st, "von_mises_MPa/p95");
+            s.study_balance = number_at(st, "balance");
+        } catch (const Error& e) {
+            report(progress, MessageKind::warning, s.subject + ": the study's results are unreadable: " + e.what());
+        }
+    }
     const json verdict = rep.contains("verdict") && rep["verdict"].is_object() ? rep["verdict"] : json::object();
     if (verdict.contains("missed") && verdict["missed"].is_array())
         for (const json& m : verdict["missed"])
@@ -304,14 +315,17 @@ SubjectSummary read_subject(const fs::path& dir, const json& entry, std::size_t 
 std::string population_csv(const PopulationResult& r)
 {
     std::string t = "subject,status,exit_code,failed_stage,reason,nodes,elements,connectivity_hash,same_numbering,"
-                    "min_sj,max_edge_ratio,fit_mean_mm,fit_p99_mm,boundary_slide_mm,time_s,mirror\n";
+                    "min_sj,max_edge_ratio,fit_mean_mm,fit_p99_mm,boundary_slide_mm,time_s,mirror,study,"
+                    "max_displacement_mm,von_mises_p95_mpa,reaction_balance\n";
     for (const SubjectSummary& s : r.subjects) {
         t += csv_field(s.subject) + "," + status_name(s.status) + "," +
              (s.exit_code ? std::to_string(*s.exit_code) : "") + "," + csv_field(s.failed_stage) + "," +
              csv_field(s.reason) + "," + count_text(s.nodes) + "," + count_text(s.elements) + "," +
              csv_field(s.connectivity_hash) + "," + (s.meshed() ? (s.same_numbering ? "yes" : "no") : "") + "," +
              num(s.min_sj) + "," + num(s.max_edge_ratio) + "," + num(s.fit_mean_mm) + "," + num(s.fit_p99_mm) + "," +
-             num(s.boundary_slide_mm) + "," + num(s.time_s, "%.3f") + "," + s.mirror + "\n";
+             num(s.boundary_slide_mm) + "," + num(s.time_s, "%.3f") + "," + s.mirror + "," + s.study_status + "," +
+             num(s.study_max_displacement_mm) + "," + num(s.study_von_mises_p95_mpa) + "," +
+             num(s.study_balance, "%.2e") + "\n";
     }
     return t;
 }
@@ -368,6 +382,15 @@ std::string population_md(const fs::path& dir, const json& plan, const Populatio
             m << "<a href=\"" << png << "\"><img src=\"" << png << "\" width=\"160\"></a>";
         }
         m << " |\n";
+    }
+    if (std::any_of(r.subjects.begin(), r.subjects.end(), [](const SubjectSummary& s) { return !s.study_status.empty(); })) {
+        m << "\n## FE study (`hexmap study`; [von Mises p95 chart](figures/study_von_mises.svg))\n\n";
+        m << "| subject | study | max displacement (mm) | von Mises p95 (MPa) | reaction balance |\n";
+        m << "|---|---|---|---|---|\n";
+        for (const SubjectSummary& s : r.subjects)
+            m << "| " << md_cell(s.subject) << " | " << (s.study_status.empty() ? "-" : s.study_status) << " | "
+              << num(s.study_max_displacement_mm, "%.3f") << " | " << num(s.study_von_mises_p95_mpa, "%.2f") << " | "
+              << num(s.study_balance, "%.1e") << " |\n";
     }
     bool any = false;
     for (const SubjectSummary& s : r.subjects)
@@ -450,7 +473,7 @@ PopulationResult write_population(const fs::path& dir, const PopulationOptions& 
 
     // Every output is checked before anything is written.
     std::vector<fs::path> outputs = {dir / "population.csv", dir / "population.md", dir / "figures" / "min_sj.svg",
-                                     dir / "figures" / "fit.svg"};
+                                     dir / "figures" / "fit.svg", dir / "figures" / "study_von_mises.svg"};
     for (const char* f : shape_model_files)
         outputs.push_back(dir / "shape_model" / f);
     if (!o.force)
@@ -662,6 +685,18 @@ PopulationResult write_population(const fs::path& dir, const PopulationOptions& 
     render::write_bar_chart_svg(dir / "figures" / "fit.svg", fit_bars, fit_chart);
     written.push_back(dir / "figures" / "min_sj.svg");
     written.push_back(dir / "figures" / "fit.svg");
+    if (std::any_of(r.subjects.begin(), r.subjects.end(), [](const SubjectSummary& s) { return !s.study_status.empty(); })) {
+        std::vector<render::Bar> vm_bars;
+        for (const SubjectSummary& s : r.subjects)
+            vm_bars.push_back({s.subject, s.study_status == "converged" ? s.study_von_mises_p95_mpa : std::nan(""),
+                               s.study_status == "converged" ? "#2a9d8f" : "#e76f51"});
+        render::BarChartOptions vm_chart;
+        vm_chart.title = "FE study: 95th percentile of the von Mises stress over the nodes";
+        vm_chart.y_label = "von Mises p95 (MPa)";
+        vm_chart.legend = {{"#2a9d8f", "converged"}, {"#e76f51", "not converged"}};
+        render::write_bar_chart_svg(dir / "figures" / "study_von_mises.svg", vm_bars, vm_chart);
+        written.push_back(dir / "figures" / "study_von_mises.svg");
+    }
 
     write_text(dir / "population.csv", population_csv(r));
     written.push_back(dir / "population.csv");

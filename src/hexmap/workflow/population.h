@@ -67,6 +67,12 @@ struct SubjectSummary {
     double boundary_slide_mm = std::numeric_limits<double>::quiet_NaN();
     double time_s = std::numeric_limits<double>::quiet_NaN();         ///< sum of the run's stage timings, s
     std::string mirror;              ///< "x", "y", "z" or empty
+    /// The FE study of `hexmap study` (study/results.json), when there is one: "converged",
+    /// "not_converged", or empty; its figures NaN otherwise.
+    std::string study_status;
+    double study_max_displacement_mm = std::numeric_limits<double>::quiet_NaN();
+    double study_von_mises_p95_mpa = std::numeric_limits<double>::quiet_NaN();
+    double study_balance = std::numeric_limits<double>::quiet_NaN(); ///< |reaction + load| / |load|
     std::vector<std::string> missed; ///< verdict goals missed
     bool in_shape_model = false;
     bool has_thumbnail = false;      ///< figures/b_mesh_scaled_jacobian.png exists

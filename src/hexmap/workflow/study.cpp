@@ -389,7 +389,8 @@ std::string study_deck(const Study& study, const std::vector<io::FeRegion>& regi
     (void)any_load;
     for (const StudyBoundary& b : study.boundary)
         out += "*NODE PRINT, NSET=" + b.region + ", TOTALS=ONLY\nRF\n";
-    out += "*EL PRINT, ELSET=ALL, TOTALS=ONLY\nENER\n";
+    // ELSE with TOTALS=ONLY prints the total strain energy of the set (ENER would print densities).
+    out += "*EL PRINT, ELSET=ALL, TOTALS=ONLY\nELSE\n";
     out += "*NODE FILE\nU\n*EL FILE\nS\n*END STEP\n";
     return out;
 }
