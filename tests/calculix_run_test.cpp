@@ -279,7 +279,7 @@ TEST_F(Calculix, ADeckWithAnErrorDoesNotConvergeAndSaysWhy)
     EXPECT_FALSE(run.converged);
     EXPECT_NE(run.exit_code, 0);
     EXPECT_EQ(run.error.rfind("*ERROR", 0), 0u) << run.error;
-    EXPECT_NE(run.error.find("STEEL"), std::string::npos) << run.error; // ccx quotes the card
+    EXPECT_NE(run.error.find("nonexistent material"), std::string::npos) << run.error;
     EXPECT_FALSE(fs::exists(dir_ / "broken.frd"));
 }
 

@@ -134,12 +134,13 @@ std::optional<Header> header_of(std::string_view line, std::size_t i, const std:
 std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& name)
 {
     std::vector<DatBlock> out;
-    std::optional<Header> open; // the table rows go to
-    std::size_t width = 0;      // values per row of the open table; 0 before its first row
+    bool open = false;      // a table is open: rows go to `current`
+    Header current;
+    std::size_t width = 0;  // values per row of the open table; 0 before its first row
     auto close = [&]() {
         if (open)
-            out.push_back(std::move(open->block));
-        open.reset();
+            out.push_back(std::move(current.block));
+        open = false;
         width = 0;
     };
     std::size_t b = 0;
@@ -159,7 +160,8 @@ std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& na
             continue;
         if (auto h = header_of(line, i, name)) {
             close();
-            open = std::move(h);
+            current = std::move(*h);
+            open = true;
             continue;
         }
         const auto v = numbers(t);
@@ -169,10 +171,10 @@ std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& na
         }
         if (!open)
             continue;
-        const std::size_t ids = open->ids;
+        const std::size_t ids = current.ids;
         if (v->size() <= ids)
             detail::fail(name, "line " + std::to_string(i + 1) + ": a row of " + std::to_string(v->size()) +
-                                   " numbers in the table of line " + std::to_string(open->block.line) +
+                                   " numbers in the table of line " + std::to_string(current.block.line) +
                                    ", which has " + std::to_string(ids) + " id column(s) before its values");
         DatRow r;
         for (std::size_t k = 0; k < ids; ++k) {
@@ -190,9 +192,9 @@ std::vector<DatBlock> parse_ccx_dat(std::string_view text, const std::string& na
             width = r.values.size();
         else if (r.values.size() != width)
             detail::fail(name, "line " + std::to_string(i + 1) + ": a row of " + std::to_string(r.values.size()) +
-                                   " values in the table of line " + std::to_string(open->block.line) +
+                                   " values in the table of line " + std::to_string(current.block.line) +
                                    " whose rows have " + std::to_string(width));
-        open->block.rows.push_back(std::move(r));
+        current.block.rows.push_back(std::move(r));
     }
     close();
     return out;
