@@ -219,18 +219,20 @@ TEST(FrdRead, SeveralStepsAndIncrementsTheLastSetOfANameIsTheLatest)
     EXPECT_DOUBLE_EQ(hexmap::io::von_mises(*hexmap::io::last_frd_set(r, "STRESS"))(1), 50.0);
 }
 
-TEST(FrdRead, FortranThreeDigitExponentsWithoutE)
+TEST(FrdRead, FortranThreeDigitExponentsWithoutEAndUnderflowToZero)
 {
     FrdText f;
     f.nodes(two_nodes);
-    f.block("ENER", 1.0, 2, 1, {"ENER"});
+    f.block("ENER", 1.0, 3, 1, {"ENER"});
     f.text += format(" -1%10d%12s\n", 1, "1.23456-100");
     f.text += format(" -1%10d%12s\n", 2, "-2.5000+101");
+    f.text += format(" -1%10d%12s\n", 3, "-1.0000E-999");
     f.end_block();
     f.end();
     const FrdResults r = hexmap::io::parse_frd(f.text, "exp.frd");
     EXPECT_NEAR(r.sets[0].values(0, 0) / 1.23456e-100, 1.0, 1e-12);
     EXPECT_NEAR(r.sets[0].values(1, 0) / -2.5e101, 1.0, 1e-12);
+    EXPECT_EQ(r.sets[0].values(2, 0), 0.0);
 }
 
 // ---------------------------------------------------------------- frd: what fails

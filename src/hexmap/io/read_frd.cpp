@@ -3,6 +3,7 @@
 #include "hexmap/io/read_frd.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -33,23 +34,37 @@ std::string_view columns(std::string_view line, std::size_t begin, std::size_t w
 }
 
 /// A number as C or Fortran writes it; Fortran drops the E of a three-digit exponent
-/// ("1.23456-100").
+/// ("1.23456-100"). A value too small for a double reads as 0; one too large is refused.
 bool parse_real(std::string_view s, double& out)
 {
-    if (detail::parse_double(s, out))
-        return std::isfinite(out);
-    for (std::size_t i = s.size(); i-- > 1;) {
-        if ((s[i] == '+' || s[i] == '-') && s[i - 1] >= '0' && s[i - 1] <= '9') {
-            double mantissa = 0;
-            std::int64_t exponent = 0;
-            if (!detail::parse_double(s.substr(0, i), mantissa) || !detail::parse_int(s.substr(i), exponent) ||
-                exponent < -400 || exponent > 400)
-                return false;
-            out = mantissa * std::pow(10.0, static_cast<double>(exponent));
+    if (!s.empty() && s.front() == '+')
+        s.remove_prefix(1);
+    if (s.empty())
+        return false;
+    const char* const end = s.data() + s.size();
+    const auto [p, ec] = std::from_chars(s.data(), end, out, std::chars_format::general);
+    if (p == end) {
+        if (ec == std::errc())
             return std::isfinite(out);
-        }
+        if (ec != std::errc::result_out_of_range)
+            return false;
+        // out of range: underflow when the exponent is negative
+        const std::size_t e = s.find_first_of("eE");
+        if (e == std::string_view::npos || e + 1 >= s.size() || s[e + 1] != '-')
+            return false;
+        out = s.front() == '-' ? -0.0 : 0.0;
+        return true;
     }
-    return false;
+    // Fortran's mantissa and signed exponent without E
+    if (ec != std::errc() || (*p != '+' && *p != '-') || p == s.data() || p[-1] < '0' || p[-1] > '9')
+        return false;
+    const double mantissa = out;
+    std::int64_t exponent = 0;
+    const auto [q, ec2] = std::from_chars(p + (*p == '+' ? 1 : 0), end, exponent);
+    if (ec2 != std::errc() || q != end || exponent < -400 || exponent > 400)
+        return false;
+    out = mantissa * std::pow(10.0, static_cast<double>(exponent));
+    return std::isfinite(out);
 }
 
 /// The lines of the file (without line breaks) and the helpers that cut their fields.
