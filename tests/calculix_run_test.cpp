@@ -113,6 +113,22 @@ TEST_F(Process, OneThatOutlivesItsTimeoutIsKilledWithItsGroup)
     EXPECT_TRUE(gone()) << "the background sleep " << child << " outlived its group";
 }
 
+TEST_F(Process, ARelativeProgramPathHoldsFromTheCallersDirectory)
+{
+    const fs::path tool = dir_ / "tool.sh";
+    std::ofstream(tool) << "#!/bin/sh\necho ran in \"$(pwd)\"\n";
+    fs::permissions(tool, fs::perms::owner_all);
+    fs::create_directories(dir_ / "elsewhere");
+    wf::ProcessOptions o;
+    o.working_directory = dir_ / "elsewhere";
+    o.log = dir_ / "out.log";
+    const fs::path relative = fs::relative(tool, fs::current_path());
+    ASSERT_NE(relative.string().find('/'), std::string::npos);
+    const wf::ProcessResult r = wf::run_process({relative.string()}, o);
+    EXPECT_EQ(r.exit_code, 0);
+    EXPECT_EQ(slurp(o.log), "ran in " + fs::canonical(dir_ / "elsewhere").string() + "\n");
+}
+
 TEST_F(Process, AMissingProgramOrDirectoryIsAnIoError)
 {
     EXPECT_THROW(wf::run_process({"hexmap-no-such-program-xyz"}), IoError);

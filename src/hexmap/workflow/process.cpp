@@ -133,7 +133,7 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
         throw IoError(o.working_directory.string() + ": cannot run " + argv[0] + " there: not a directory");
 
     std::vector<std::string> args = argv;
-    args[0] = program.string();
+    args[0] = fs::absolute(program).string(); // the child changes directory before exec
     std::vector<std::string> env = environment_with(o.environment);
     std::vector<char*> arg_p = pointers(args);
     std::vector<char*> env_p = pointers(env);
