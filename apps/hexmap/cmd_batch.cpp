@@ -2,6 +2,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <sys/wait.h>
@@ -10,6 +11,7 @@
 #include "cli.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/workflow/batch.h"
+#include "hexmap/workflow/study.h"
 
 namespace hexmap::cli {
 
@@ -18,6 +20,8 @@ namespace {
 struct BatchArgs {
     workflow::BatchOptions o;
     std::string template_side, mirror_axis = "x", run_options;
+    fs::path study;
+    int study_threads = 1;
     bool plan_only = false, no_population = false, force = false;
 };
 
@@ -59,6 +63,10 @@ int run_batch_command(BatchArgs& a, const Console& con)
                         plan["subjects"].size());
         return ok;
     }
+    // A study file is read before any subject runs, so that a mistake in it costs no meshing.
+    std::optional<workflow::Study> study;
+    if (!a.study.empty())
+        study = workflow::read_study(a.study);
     const workflow::BatchResult r = workflow::run_batch(a.o, con.callback());
     std::printf("batch: %zu subjects, %d passed, %d valid with goals missed, %d failed (%d up to date, not run "
                 "again), %.1f s in all\n",
@@ -66,6 +74,16 @@ int run_batch_command(BatchArgs& a, const Console& con)
     for (const workflow::BatchSubject& s : r.subjects)
         if (s.exit_code != 0 && s.exit_code != 7)
             std::printf("  failed: %s (exit %d): %s\n", s.subject.c_str(), s.exit_code, s.summary.c_str());
+    int study_code = 0;
+    if (study) {
+        workflow::CohortStudyOptions so;
+        so.solve.force = true; // the study's results follow the meshes just made
+        so.solve.threads = a.study_threads;
+        const workflow::CohortStudyResult sr = workflow::run_cohort_study(*study, a.o.outdir, so, con.callback());
+        std::printf("study %s: %d converged, %d not converged, %d without a mesh, %d failed; %.1f s\n",
+                    study->name.c_str(), sr.converged, sr.not_converged, sr.no_mesh, sr.failed, sr.seconds);
+        study_code = workflow::study_exit_code(sr);
+    }
     if (!a.no_population) {
         // The population's outputs, by the same command the workflow's aggregate rule calls.
         std::fflush(stdout);
@@ -85,7 +103,9 @@ int run_batch_command(BatchArgs& a, const Console& con)
             con(MessageKind::warning, "the population's outputs could not be written (see above; `hexmap population " +
                                           a.o.outdir.string() + "` writes them again from the subjects' results)");
     }
-    return workflow::batch_exit_code(r);
+    const int code = workflow::batch_exit_code(r);
+    // A failed subject (9) says more than a study that could not be solved on it (8).
+    return code == 9 ? code : study_code != 0 ? study_code : code;
 }
 
 } // namespace
@@ -96,7 +116,7 @@ void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& 
     CLI::App* c = app.add_subcommand(
         "batch", "every subject of a manifest (CSV: subject,surface[,side][,mirror][,options]) with one template, "
                  "each by `hexmap run` in a process of its own, then the population's outputs; exit 0 all passed, "
-                 "7 all valid but goals missed, 9 a subject failed");
+                 "7 all valid but goals missed, 9 a subject failed, 8 (with --study) a study not solved");
     c->add_option("manifest", a->o.manifest, "CSV with a header: subject, surface (relative to the manifest), "
                                              "optional side (left|right), mirror (x|y|z), options (more run options)")
         ->required();
@@ -117,6 +137,13 @@ void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& 
     c->add_flag("--retry-failed", a->o.retry_failed, "run again the subjects that failed (others up to date are kept)");
     c->add_flag("--no-population", a->no_population, "skip the population's outputs (hexmap population DIR)");
     c->add_flag("-f,--force", a->force, "with --plan-only: replace a plan.json that holds another plan");
+    c->add_option("--study", a->study,
+                  "an FE study (JSON, see `hexmap study`) solved with CalculiX on every meshed subject after the "
+                  "runs, into DIR/subjects/<id>/study/; exit 8 when a solve fails")
+        ->check(CLI::ExistingFile);
+    c->add_option("--study-threads", a->study_threads, "solver threads of each ccx run")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
     out.push_back({c, [a, &con] { return run_batch_command(*a, con); }});
 }
 
