@@ -981,7 +981,7 @@ TEST_F(FeExport, RegionsAndMaterialsInEveryFormat)
     std::vector<long long> fixed_nodes, fixed_elements, top{7, 8, 9, 10, 11, 12}, a, b;
     for (int v : o.regions[0].nodes)
         fixed_nodes.push_back(v + 1);
-    for (const auto& [e, f] : o.regions[0].faces)
+    for (const auto& [e, face] : o.regions[0].faces)
         fixed_elements.push_back(e + 1);
     for (int e : o.materials[0].elements)
         a.push_back(e + 1);
@@ -1032,8 +1032,9 @@ TEST_F(FeExport, RegionsAndMaterialsInEveryFormat)
         "print(len(r.find('Material')), len(r.find('MeshDomains')), len(r.find('Mesh').findall('Elements')))\" '" +
             (dir_ / "r.feb").string() + "' 2>&1",
         status);
-    if (status == 0)
+    if (status == 0) {
         EXPECT_EQ(xml, "2 2 2\n");
+    }
 
     hexmap::io::write_gmsh(dir_ / "r.msh", m, o);
     const MshFile g = parse_msh(slurp(dir_ / "r.msh"));
@@ -1052,12 +1053,13 @@ TEST_F(FeExport, RegionsAndMaterialsInEveryFormat)
         }
         if (cell.first == 3)
             quads.insert(NodeSet(cell.second.begin(), cell.second.end()));
-        if (cell.first == 5)
+        if (cell.first == 5) {
             EXPECT_LE(id, static_cast<long long>(m.elements.size())); // the hexes first
+        }
     }
     EXPECT_EQ(points, fixed_nodes);
     std::set<NodeSet> expected_quads;
-    for (const auto& [e, f] : o.regions[0].faces) {
+    for (const auto& [e, face] : o.regions[0].faces) {
         NodeSet q;
         for (int c : hexmap::hex::faces[0])
             q.insert(m.elements[static_cast<std::size_t>(e)][static_cast<std::size_t>(c)] + 1);

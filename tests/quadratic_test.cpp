@@ -18,6 +18,7 @@
 #include "fe_test_util.h"
 #include "fixtures.h"
 #include "hexmap/algorithms/meshing/meshing.h"
+#include "hexmap/algorithms/templates/block_templates.h"
 #include "hexmap/core/errors.h"
 
 namespace {
@@ -109,24 +110,25 @@ TEST(MidEdgeNodes, QuadraticJacobianMatchesAnalyticValues)
 
 TEST(MidEdgeNodes, BoundaryMidNodesOfASphereMeshLieOnTheSphere)
 {
+    // A pillowed cube (a centre block and a layer of six blocks under the faces) fitted into a
+    // sphere: no element has two faces on the surface, so none is flat at a corner.
     const double radius = 5;
     const hexmap::TriangleSurface sphere = hexmap::test::make_ellipsoid(radius, radius, radius, 32, 64);
     const hexmap::SurfaceIndex index(sphere);
     hexmap::BlockStructure b =
-        hexmap::test::make_box_blocks(3, 3, 3, Vec3(-3, -3, -3), Vec3(3, 3, 3), {4, 4, 4});
+        hexmap::pillow_blocks(hexmap::test::make_box_blocks(1, 1, 1, Vec3(-3, -3, -3), Vec3(3, 3, 3), {5, 5, 5}));
     const hexmap::HexTopology t = hexmap::hex_topology(b.blocks, static_cast<int>(b.points.size()));
     for (int v : t.exterior_vertices)
         b.points[static_cast<std::size_t>(v)] = index.closest_point(b.points[static_cast<std::size_t>(v)]).point;
     const hexmap::MeshingResult m = hexmap::mesh_blocks(b, &index, {});
-    ASSERT_EQ(m.mesh.elements.size(), 729u); // 9 x 9 x 9
+    ASSERT_EQ(m.mesh.elements.size(), 64u + 6u * 16u); // 4 x 4 x 4 inside, a 4 x 4 x 1 layer per face
 
     hexmap::MidEdgeOptions o;
     o.surface = &index;
     o.surface_nodes = m.surface_node;
     const hexmap::MidEdgeResult r = hexmap::make_mid_edge_nodes(m.mesh, o);
-    // A 9 x 9 x 9 grid has 3 * 9 * 10 * 10 edges, 6 * 2 * 9 * 10 - 12 * 9 of them on its boundary.
-    EXPECT_EQ(r.nodes.points.size(), 2700u);
-    EXPECT_EQ(r.boundary_edges, 972);
+    // The exterior is a closed quad mesh of 6 * 4 * 4 faces: twice as many edges.
+    EXPECT_EQ(r.boundary_edges, 192);
     EXPECT_EQ(r.projected + r.kept_straight, r.boundary_edges);
     EXPECT_EQ(r.kept_straight, 0);
 
@@ -141,7 +143,7 @@ TEST(MidEdgeNodes, BoundaryMidNodesOfASphereMeshLieOnTheSphere)
             if (in_face)
                 boundary.insert(r.nodes.of_element[static_cast<std::size_t>(e)][k]);
         }
-    ASSERT_EQ(boundary.size(), 972u);
+    ASSERT_EQ(boundary.size(), 192u);
     double worst_on = 0, straight_off = 0, curved_off = 0;
     for (int k : boundary) {
         const Vec3& p = r.nodes.points[static_cast<std::size_t>(k)];
@@ -152,7 +154,7 @@ TEST(MidEdgeNodes, BoundaryMidNodesOfASphereMeshLieOnTheSphere)
     const hexmap::MidEdgeResult flat = hexmap::make_mid_edge_nodes(m.mesh);
     for (int k : boundary)
         straight_off = std::max(straight_off, std::abs(flat.nodes.points[static_cast<std::size_t>(k)].norm() - radius));
-    std::cout << "[ QUAD     ] sphere r = 5 mm, 729 hexes: " << r.projected << " of " << r.boundary_edges
+    std::cout << "[ QUAD     ] sphere r = 5 mm, 160 hexes: " << r.projected << " of " << r.boundary_edges
               << " boundary mid-edge nodes projected, largest move " << r.max_move
               << " mm; off the sphere: straight " << straight_off << " mm, projected " << curved_off
               << " mm (triangulation), off the triangles " << worst_on << " mm\n";

@@ -82,14 +82,18 @@ std::array<Vec3, 20> element_points(const HexMesh& mesh, const io::MidEdgeNodes&
 
 double quadratic_hex_min_jacobian(const std::array<Vec3, 20>& x)
 {
+    // The corners alone miss a mid-edge node pulled across the element: the edge and face
+    // midpoints and the centre (the rest of the 3 x 3 x 3 lattice) catch it.
     const double g = 1.0 / std::sqrt(3.0);
     double lo = std::numeric_limits<double>::infinity();
-    for (double a : {-1.0, 1.0})
-        for (double b : {-1.0, 1.0})
-            for (double c : {-1.0, 1.0}) {
+    for (double a : {-1.0, 0.0, 1.0})
+        for (double b : {-1.0, 0.0, 1.0})
+            for (double c : {-1.0, 0.0, 1.0})
                 lo = std::min(lo, jacobian(x, {a, b, c}).determinant());
-                lo = std::min(lo, jacobian(x, {a * g, b * g, c * g}).determinant());
-            }
+    for (double a : {-g, g})
+        for (double b : {-g, g})
+            for (double c : {-g, g})
+                lo = std::min(lo, jacobian(x, {a, b, c}).determinant());
     return lo;
 }
 

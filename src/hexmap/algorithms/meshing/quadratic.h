@@ -29,7 +29,7 @@ struct MidEdgeResult {
     int boundary_edges = 0;     ///< mid-edge nodes that were candidates for the surface
     int projected = 0;          ///< of them, moved onto the surface
     /// of them, kept at the midpoint: the move would have made the Jacobian determinant of an
-    /// element holding the edge non-positive at a corner or a 2x2x2 Gauss point
+    /// element holding the edge non-positive at a sample point (quadratic_hex_min_jacobian)
     int kept_straight = 0;
     double max_move = 0;        ///< largest distance a node moved onto the surface, mm
 };
@@ -42,9 +42,10 @@ struct MidEdgeResult {
 /// the wrong size.
 MidEdgeResult make_mid_edge_nodes(const HexMesh& mesh, const MidEdgeOptions& options = {});
 
-/// Smallest Jacobian determinant of a 20-node serendipity hexahedron over its 8 corners and its
-/// 2x2x2 Gauss points, in parametric coordinates [-1, 1]^3 (so a cube of side a gives a^3 / 8),
-/// mm^3. `x`: the 8 corners in VTK order, then the mid-edge nodes in hex::edges order.
+/// Smallest Jacobian determinant of a 20-node serendipity hexahedron over its corners, its 2x2x2
+/// Gauss points and the rest of the 3x3x3 lattice (edge and face midpoints, centre: the corners
+/// alone miss a mid-edge node pulled across the element), in parametric coordinates [-1, 1]^3
+/// (so a cube of side a gives a^3 / 8), mm^3. `x`: the 8 corners in VTK order, then the mid-edge nodes in hex::edges order.
 /// Non-positive: the element is inverted somewhere.
 double quadratic_hex_min_jacobian(const std::array<Vec3, 20>& x);
 
