@@ -90,6 +90,32 @@ TEST_F(CliTest, MapWritesBlocksWithTheirSeeds)
     EXPECT_EQ(first, "# vtk DataFile Version 4.2");
 }
 
+// --element-type: 20-node elements in every FE format, the boundary mid-edge nodes on the
+// surface (report), and --c3d8r refused when it contradicts it.
+TEST_F(CliTest, MeshWritesQuadraticElementsAndRefusesContradictoryTypes)
+{
+    const std::string in = "-q mesh --blocks " + ex("1P_4Box_Gaus05Hypercube.vtk") + " --surface " +
+                           ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") + " --element-size 2";
+    Outcome r = hexmap(in + " --c3d8r --element-type c3d20 -o " + (dir_ / "x.inp").string());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--c3d8r and --element-type c3d20 disagree"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "x.inp"));
+    r = hexmap(in + " --element-type C3D20R -o " + (dir_ / "m.inp").string() + " -o " + (dir_ / "m.msh").string() +
+               " --report " + (dir_ / "r.json").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json rep = nlohmann::json::parse(test::slurp(dir_ / "r.json"));
+    EXPECT_EQ(rep["element_type"], "C3D20R");
+    const auto& q = rep["mid_edge_nodes"];
+    EXPECT_GT(q["projected"].get<int>(), 0);
+    EXPECT_EQ(q["projected"].get<int>() + q["kept_straight"].get<int>(), q["boundary"].get<int>());
+    const std::string inp = test::slurp(dir_ / "m.inp");
+    EXPECT_NE(inp.find("\n*ELEMENT, TYPE=C3D20R\n"), std::string::npos);
+    const std::string msh = test::slurp(dir_ / "m.msh");
+    const std::size_t nodes = rep["nodes"].get<std::size_t>() + q["count"].get<std::size_t>();
+    EXPECT_NE(msh.find("$Nodes\n" + std::to_string(nodes) + "\n"), std::string::npos);
+    EXPECT_NE(msh.find(" 17 2 "), std::string::npos); // 20-node hexahedra
+}
+
 // `quality` reads every format `mesh` writes and reports the same figures for each.
 TEST_F(CliTest, QualityReadsEveryWrittenFormatAlike)
 {
