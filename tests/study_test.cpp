@@ -42,12 +42,12 @@ TEST(RegionTest, EndOfTheMeshAlongAnAxis)
     RegionShape s;
     s.kind = RegionShape::Kind::end;
     s.axis = Vec3(0, 0, 2); // any length
-    s.length = 25;          // nodes at z = 0, 10, 20
+    s.length = 24;          // nodes at z = 0, 10, 20
     const auto low = hexmap::select_region(m, "LOW", s);
     EXPECT_EQ(low.nodes.size(), 27u);
     EXPECT_EQ(low.elements.size(), 8u); // centroids at z = 5, 15
     for (int n : low.nodes)
-        EXPECT_LE(m.points[static_cast<std::size_t>(n)].z(), 25.0);
+        EXPECT_LE(m.points[static_cast<std::size_t>(n)].z(), 24.0);
     // Boundary faces with their centroid in: the bottom (4), the sides of the two lowest layers (16).
     EXPECT_EQ(low.faces.size(), 20u);
     s.at_max = true;

@@ -73,9 +73,18 @@ int run_study(const StudyArgs& a, const Console& con)
         po.log = a.dir / "study" / "population.log";
         fs::create_directories(po.log.parent_path());
         const std::string self = fs::read_symlink("/proc/self/exe").string();
-        const auto p = workflow::run_process({self, "-q", "population", a.dir.string(), "--force"}, po);
-        if (p.exit_code != 0)
-            con(MessageKind::warning, "the population's outputs could not be written again (see " + po.log.string() + ")");
+        std::string why;
+        try {
+            const auto p = workflow::run_process({self, "-q", "population", a.dir.string(), "--force"}, po);
+            if (p.exit_code != 0)
+                why = "see " + po.log.string();
+        } catch (const Error& e) {
+            why = e.what();
+        }
+        // The study's results are written: a population table that could not follow is only a warning.
+        if (!why.empty())
+            con(MessageKind::warning, "the population's outputs could not be written again (" + why + "; `hexmap "
+                                      "population " + a.dir.string() + " --force` writes them)");
         else if (!con.quiet)
             std::printf("population table with the study's figures: %s\n", (a.dir / "population.md").string().c_str());
     }
