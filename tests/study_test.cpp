@@ -364,14 +364,12 @@ std::pair<Vec3, double> fit_sphere(std::vector<Vec3> pts)
 }
 
 // The example study's HEAD and DISTAL regions, picked once on the TLEM2 template meshed on its own
-// bone, land on the head and the distal end of other femurs (a right one, and a left one meshed
-// mirrored): the head found on each subject's own surface by a sphere fit, the distal end by its
-// long axis. The study is then solved on one of them.
+// bone, land on the head and the distal end of every other femur (the left ones meshed mirrored):
+// the head found on each subject's own surface by a sphere fit, the distal end by its long axis.
+// The study is then solved on one of them.
 TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
 {
     HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
-    HEXMAP_REQUIRE_SHARED(icl, "femur/staple_ICL_MRI_femur_r.stl");
-    HEXMAP_REQUIRE_SHARED(mc22_l, "femur/staple_MC22_femur_l.stl");
     const auto study = hexmap::workflow::read_study(fs::path(HEXMAP_SOURCE_DIR) / "examples/studies/femur_head_load.json");
     const hexmap::TriangleSurface ts = load_bone(tlem);
     hexmap::VoxelOptions vo;
@@ -388,12 +386,20 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
     ASSERT_GT(head.nodes.size(), 10u);
     ASSERT_GT(distal.nodes.size(), 100u);
 
-    const hexmap::TriangleSurface subjects[] = {load_bone(icl),
-                                                hexmap::transformed(load_bone(mc22_l), hexmap::mirror_transform(0))};
+    // Every other femur of the folder, the left ones (named *_l) mirrored onto the template's side.
+    std::vector<fs::path> files;
+    for (const auto& f : fs::directory_iterator(tlem.parent_path()))
+        if (f.path().extension() == ".stl" && f.path() != tlem)
+            files.push_back(f.path());
+    std::sort(files.begin(), files.end());
+    ASSERT_GE(files.size(), 2u);
     HexMesh solved;
-    for (const auto& s : subjects) {
+    for (const fs::path& file : files) {
+        const bool left = file.stem().string().size() > 2 && file.stem().string().substr(file.stem().string().size() - 2) == "_l";
+        const hexmap::TriangleSurface s =
+            left ? hexmap::transformed(load_bone(file), hexmap::mirror_transform(0)) : load_bone(file);
         const auto run = hexmap::run_pipeline(t.blocks, &ts, s);
-        ASSERT_EQ(run.failed_stage, hexmap::PipelineStage::none) << run.failure;
+        ASSERT_EQ(run.failed_stage, hexmap::PipelineStage::none) << file << ": " << run.failure;
         const HexMesh& m = run.mesh.mesh;
         ASSERT_EQ(m.points.size(), reference.points.size());
         // The subject's own long axis (first principal axis of its surface), pointing to the head.
@@ -429,15 +435,15 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
         double distal_top = -1e300;
         for (int n : distal.nodes)
             distal_top = std::max(distal_top, (m.points[static_cast<std::size_t>(n)] - c).dot(axis) - lo);
-        std::printf("[ STUDY    ] HEAD: %zu nodes at most %.2f mm off the head's sphere (radius %.1f mm), %.0f%% up "
+        std::printf("[ STUDY    ] %s: HEAD: %zu nodes at most %.2f mm off the head's sphere (radius %.1f mm), %.0f%% up "
                     "the bone; DISTAL: %zu nodes up to %.0f mm (%.0f%%) from the distal end\n",
-                    head.nodes.size(), off, radius, 100 * ((head_centroid - c).dot(axis) - lo) / length,
+                    file.stem().string().c_str(), head.nodes.size(), off, radius, 100 * ((head_centroid - c).dot(axis) - lo) / length,
                     distal.nodes.size(), distal_top, 100 * distal_top / length);
-        EXPECT_GT(radius, 17.0);
-        EXPECT_LT(radius, 30.0);
-        EXPECT_LT(off, 2.0);
-        EXPECT_GT((head_centroid - c).dot(axis) - lo, 0.9 * length);
-        EXPECT_LT(distal_top, 0.15 * length);
+        EXPECT_GT(radius, 17.0) << file;
+        EXPECT_LT(radius, 30.0) << file;
+        EXPECT_LT(off, 2.0) << file;
+        EXPECT_GT((head_centroid - c).dot(axis) - lo, 0.9 * length) << file;
+        EXPECT_LT(distal_top, 0.15 * length) << file;
         solved = m;
     }
     if (hexmap::workflow::find_calculix().empty())
@@ -450,7 +456,7 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
     EXPECT_LT(r.balance, 1e-3);
     EXPECT_NEAR(r.applied_force.norm(), 2000, 1.0);
     EXPECT_GT(r.max_displacement, 0.0);
-    std::printf("[ STUDY    ] femur (MC22 left, mirrored): max displacement %.2f mm, von Mises p95 %.1f MPa, "
+    std::printf("[ STUDY    ] femur (the last one): max displacement %.2f mm, von Mises p95 %.1f MPa, "
                 "balance %.1e, ccx %.1f s\n",
                 r.max_displacement, r.von_mises_p95, r.balance, r.seconds);
 }
