@@ -102,6 +102,11 @@ bool parse_double(std::string_view tok, double& out);
 /// Parses an integer token; false if it is not one.
 bool parse_int(std::string_view tok, std::int64_t& out);
 
+/// A number as C or Fortran writes it (CalculiX's .frd and .dat); Fortran drops the E of a
+/// three-digit exponent ("1.23456-100"). A value too small for a double reads as 0; one too
+/// large, or not finite, is refused. Defined in read_frd.cpp.
+bool parse_fortran_real(std::string_view s, double& out);
+
 TriangleSurface parse_stl(std::string_view bytes, const std::string& name);
 TriangleSurface parse_obj(std::string_view bytes, const std::string& name);
 TriangleSurface parse_ply(std::string_view bytes, const std::string& name);

@@ -25,39 +25,6 @@ std::string_view trim(std::string_view s)
     return s;
 }
 
-/// A number as C or Fortran writes it; Fortran drops the E of a three-digit exponent
-/// ("1.23456-100"). A value too small for a double reads as 0; one too large is refused.
-bool parse_real(std::string_view s, double& out)
-{
-    if (!s.empty() && s.front() == '+')
-        s.remove_prefix(1);
-    if (s.empty())
-        return false;
-    const char* const end = s.data() + s.size();
-    const auto [p, ec] = std::from_chars(s.data(), end, out, std::chars_format::general);
-    if (p == end) {
-        if (ec == std::errc())
-            return std::isfinite(out);
-        if (ec != std::errc::result_out_of_range)
-            return false;
-        // out of range: underflow when the exponent is negative
-        const std::size_t e = s.find_first_of("eE");
-        if (e == std::string_view::npos || e + 1 >= s.size() || s[e + 1] != '-')
-            return false;
-        out = s.front() == '-' ? -0.0 : 0.0;
-        return true;
-    }
-    // Fortran's mantissa and signed exponent without E
-    if (ec != std::errc() || (*p != '+' && *p != '-') || p == s.data() || p[-1] < '0' || p[-1] > '9')
-        return false;
-    const double mantissa = out;
-    std::int64_t exponent = 0;
-    const auto [q, ec2] = std::from_chars(p + (*p == '+' ? 1 : 0), end, exponent);
-    if (ec2 != std::errc() || q != end || exponent < -400 || exponent > 400)
-        return false;
-    out = mantissa * std::pow(10.0, static_cast<double>(exponent));
-    return std::isfinite(out);
-}
 
 std::vector<std::string_view> tokens(std::string_view line)
 {
@@ -80,7 +47,7 @@ std::optional<std::vector<double>> numbers(const std::vector<std::string_view>& 
 {
     std::vector<double> v(t.size());
     for (std::size_t k = 0; k < t.size(); ++k)
-        if (!parse_real(t[k], v[k]))
+        if (!detail::parse_fortran_real(t[k], v[k]))
             return std::nullopt;
     return v;
 }
@@ -135,7 +102,7 @@ std::optional<Header> header_of(std::string_view line, std::size_t i, const std:
     b.quantity = std::string(what);
     b.set = std::string(trim(line.substr(for_set + 9, and_time - for_set - 9)));
     const std::string_view t = trim(line.substr(and_time + 10));
-    if (!parse_real(t, b.time))
+    if (!detail::parse_fortran_real(t, b.time))
         detail::fail(name, "line " + std::to_string(i + 1) + ": the header's time " + detail::shown(t) +
                                " is not a number");
     b.totals = detail::lower(b.quantity).rfind("total", 0) == 0;

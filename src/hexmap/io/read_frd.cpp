@@ -14,28 +14,9 @@
 
 namespace hexmap::io {
 
-namespace {
+namespace detail {
 
-std::string_view trim(std::string_view s)
-{
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
-        s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t'))
-        s.remove_suffix(1);
-    return s;
-}
-
-/// Columns [begin, begin + width) of a line, shorter (or empty) past its end.
-std::string_view columns(std::string_view line, std::size_t begin, std::size_t width)
-{
-    if (begin >= line.size())
-        return {};
-    return line.substr(begin, width);
-}
-
-/// A number as C or Fortran writes it; Fortran drops the E of a three-digit exponent
-/// ("1.23456-100"). A value too small for a double reads as 0; one too large is refused.
-bool parse_real(std::string_view s, double& out)
+bool parse_fortran_real(std::string_view s, double& out)
 {
     if (!s.empty() && s.front() == '+')
         s.remove_prefix(1);
@@ -66,6 +47,28 @@ bool parse_real(std::string_view s, double& out)
     out = mantissa * std::pow(10.0, static_cast<double>(exponent));
     return std::isfinite(out);
 }
+
+} // namespace detail
+
+namespace {
+
+std::string_view trim(std::string_view s)
+{
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
+        s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t'))
+        s.remove_suffix(1);
+    return s;
+}
+
+/// Columns [begin, begin + width) of a line, shorter (or empty) past its end.
+std::string_view columns(std::string_view line, std::size_t begin, std::size_t width)
+{
+    if (begin >= line.size())
+        return {};
+    return line.substr(begin, width);
+}
+
 
 /// The lines of the file (without line breaks) and the helpers that cut their fields.
 class Lines {
@@ -137,7 +140,7 @@ public:
         const std::string_view raw = columns(lines_[i], begin, 12);
         const std::string_view f = trim(raw);
         double v = 0;
-        if (raw.size() < 12 || f.empty() || !parse_real(f, v))
+        if (raw.size() < 12 || f.empty() || !detail::parse_fortran_real(f, v))
             fail(i, std::string(what) + " (a number in columns " + std::to_string(begin + 1) + "-" +
                         std::to_string(begin + 12) + ") expected, found " + detail::shown(raw));
         return v;
