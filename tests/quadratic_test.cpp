@@ -9,6 +9,7 @@
 #include <cmath>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -45,8 +46,15 @@ TEST(MidEdgeNodes, SharedEdgesGetOneNodeNumberedInElementOrder)
     const hexmap::MidEdgeResult r = hexmap::make_mid_edge_nodes(m);
     ASSERT_EQ(r.nodes.points.size(), 20u);
     ASSERT_EQ(r.nodes.of_element.size(), 2u);
-    for (std::size_t k = 0; k < 12; ++k) // the first element numbers its edges 0..11 in order
-        EXPECT_EQ(r.nodes.of_element[0][k], static_cast<int>(k));
+    // The first element numbers its edges 0..11 in the order of their (smaller, larger) node ids.
+    std::vector<std::pair<std::pair<int, int>, int>> first;
+    for (std::size_t k = 0; k < 12; ++k)
+        first.push_back({std::minmax(m.elements[0][static_cast<std::size_t>(hexmap::hex::edges[k][0])],
+                                     m.elements[0][static_cast<std::size_t>(hexmap::hex::edges[k][1])]),
+                         r.nodes.of_element[0][k]});
+    std::sort(first.begin(), first.end());
+    for (std::size_t k = 0; k < 12; ++k)
+        EXPECT_EQ(first[k].second, static_cast<int>(k)) << "edge " << first[k].first.first << "-" << first[k].first.second;
     std::set<int> second;
     for (std::size_t k = 0; k < 12; ++k) {
         const auto& h = m.elements[1];
@@ -72,6 +80,30 @@ TEST(MidEdgeNodes, SharedEdgesGetOneNodeNumberedInElementOrder)
     HexMesh bad = m;
     bad.elements[1][6] = 99;
     EXPECT_THROW(hexmap::make_mid_edge_nodes(bad), hexmap::InvalidInput);
+}
+
+// A mirrored subject lists each element's nodes in mirrored local order (as `run --mirror-target`
+// writes it): its mid-edge nodes must get the numbers of the same edges on the template's side.
+TEST(MidEdgeNodes, AMirroredSubjectNumbersItsMidEdgeNodesAlike)
+{
+    const HexMesh m = hexmap::test::make_grid_mesh(3, 2, 2, Vec3::Zero(), Vec3(3, 2, 2));
+    HexMesh mirrored = m;
+    for (Vec3& p : mirrored.points)
+        p.x() = -p.x();
+    for (hexmap::Hex& h : mirrored.elements)
+        h = {h[1], h[0], h[3], h[2], h[5], h[4], h[7], h[6]};
+    const auto a = hexmap::make_mid_edge_nodes(m), b = hexmap::make_mid_edge_nodes(mirrored);
+    ASSERT_EQ(a.nodes.points.size(), b.nodes.points.size());
+    auto by_pair = [](const HexMesh& mesh, const hexmap::MidEdgeResult& r) {
+        std::map<std::pair<int, int>, int> out;
+        for (std::size_t e = 0; e < mesh.elements.size(); ++e)
+            for (std::size_t k = 0; k < 12; ++k)
+                out[std::minmax(mesh.elements[e][static_cast<std::size_t>(hexmap::hex::edges[k][0])],
+                                mesh.elements[e][static_cast<std::size_t>(hexmap::hex::edges[k][1])])] =
+                    r.nodes.of_element[e][k];
+        return out;
+    };
+    EXPECT_EQ(by_pair(m, a), by_pair(mirrored, b));
 }
 
 TEST(MidEdgeNodes, QuadraticJacobianMatchesAnalyticValues)

@@ -116,10 +116,16 @@ MidEdgeResult make_mid_edge_nodes(const HexMesh& mesh, const MidEdgeOptions& opt
     mid.of_element.resize(mesh.elements.size());
     for (std::size_t e = 0; e < mesh.elements.size(); ++e) {
         const Hex& h = mesh.elements[e];
-        for (std::size_t k = 0; k < 12; ++k) {
-            const int a = h[static_cast<std::size_t>(hex::edges[k][0])];
-            const int b = h[static_cast<std::size_t>(hex::edges[k][1])];
-            const auto [it, added] = number.emplace(std::minmax(a, b), static_cast<int>(mid.points.size()));
+        // An element's new edges are numbered in the order of their node pairs, not of its local
+        // edges: a mirrored subject lists each element's nodes in mirrored order, and must number
+        // its mid-edge nodes as the template's side does.
+        std::array<std::pair<std::pair<int, int>, std::size_t>, 12> order;
+        for (std::size_t k = 0; k < 12; ++k)
+            order[k] = {std::minmax(h[static_cast<std::size_t>(hex::edges[k][0])], h[static_cast<std::size_t>(hex::edges[k][1])]), k};
+        std::sort(order.begin(), order.end());
+        for (const auto& [pair, k] : order) {
+            const auto [a, b] = pair;
+            const auto [it, added] = number.emplace(pair, static_cast<int>(mid.points.size()));
             if (added) {
                 mid.points.push_back(0.5 * (mesh.points[static_cast<std::size_t>(a)] +
                                             mesh.points[static_cast<std::size_t>(b)]));

@@ -34,8 +34,10 @@ struct MidEdgeResult {
     double max_move = 0;        ///< largest distance a node moved onto the surface, mm
 };
 
-/// One node per distinct mesh edge, numbered deterministically (elements in order, their edges
-/// in hex::edges order, the first occurrence of an edge taking the next number), placed at the
+/// One node per distinct mesh edge, numbered deterministically (elements in order, the edges of
+/// each in the order of their (smaller, larger) node ids, the first occurrence of an edge taking
+/// the next number: so a mirrored subject, whose elements list the same nodes in mirrored local
+/// order, numbers its mid-edge nodes as the template's side does), placed at the
 /// edge's midpoint; with `options.surface`, boundary mid-edge nodes, in number order, each go to
 /// the closest surface point unless that inverts an element (see MidEdgeResult::kept_straight).
 /// \throw InvalidInput if an element refers to a node that does not exist or `surface_nodes` has
