@@ -71,6 +71,9 @@ void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& 
 std::string run_arguments_error(const std::vector<std::string>& args);
 void add_population_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 void add_study_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+/// The results picture of a study (`study-figure`, under xvfb-run when there is no display), for
+/// workflow::SolveStudyOptions::picture.
+std::function<bool(const fs::path& results_vtu, const fs::path& png)> study_picture(const Console& con);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()

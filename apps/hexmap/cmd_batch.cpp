@@ -79,6 +79,8 @@ int run_batch_command(BatchArgs& a, const Console& con)
         workflow::CohortStudyOptions so;
         so.solve.force = true; // the study's results follow the meshes just made
         so.solve.threads = a.study_threads;
+        if (a.run_options.find("--no-figures") == std::string::npos)
+            so.solve.picture = study_picture(con);
         const workflow::CohortStudyResult sr = workflow::run_cohort_study(*study, a.o.outdir, so, con.callback());
         std::printf("study %s: %d converged, %d not converged, %d without a mesh, %d failed; %.1f s\n",
                     study->name.c_str(), sr.converged, sr.not_converged, sr.no_mesh, sr.failed, sr.seconds);

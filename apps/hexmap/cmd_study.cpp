@@ -1,10 +1,13 @@
 // hexmap study: one finite-element study (regions, boundary conditions, loads in the template's
 // frame, material) solved with CalculiX on one subject or on every subject of a cohort run.
+#include <algorithm>
 #include <cstdio>
 
 #include "cli.h"
 #include "hexmap/core/errors.h"
+#include "hexmap/io/io.h"
 #include "hexmap/io/mesh_io.h"
+#include "hexmap/render/figures.h"
 #include "hexmap/workflow/process.h"
 #include "hexmap/workflow/study.h"
 
@@ -17,8 +20,32 @@ struct StudyArgs {
     std::vector<std::string> subjects;
     int threads = 1;
     double timeout = 0;
-    bool force = false, no_population = false;
+    bool force = false, no_population = false, no_figures = false;
 };
+
+struct StudyFigureArgs {
+    fs::path results, output;
+};
+
+/// Draws results.vtu's point data `von_mises` on the mesh, the scale ending at its 99th
+/// percentile (the nodes under a point load or a clamp reach far beyond the rest).
+void draw_study_figure(const StudyFigureArgs& a)
+{
+    const io::HexGrid g = io::read_hex_grid(a.results);
+    const io::CellArray* vm = nullptr;
+    for (const io::CellArray& p : g.point_data)
+        if (p.name == "von_mises")
+            vm = &p;
+    if (!vm || vm->components != 1 || vm->values.size() != g.points.size())
+        throw InvalidInput(a.results.string() + ": no point array von_mises (results.vtu of `hexmap study` has one)");
+    std::vector<double> sorted = vm->values;
+    std::sort(sorted.begin(), sorted.end());
+    const double p99 = sorted.empty() ? 0 : sorted[static_cast<std::size_t>(0.99 * static_cast<double>(sorted.size() - 1))];
+    char heading[200];
+    std::snprintf(heading, sizeof heading, "von Mises stress, %zu nodes: 99%% below %.1f MPa, max %.1f MPa",
+                  g.points.size(), p99, sorted.empty() ? 0.0 : sorted.back());
+    render::render_mesh_field(a.output, HexMesh{g.points, g.cells, {}}, vm->values, heading, "von Mises (MPa)", p99);
+}
 
 void print_result(const std::string& who, const workflow::StudyResult& r)
 {
@@ -43,6 +70,8 @@ int run_study(const StudyArgs& a, const Console& con)
     so.threads = a.threads;
     so.timeout = a.timeout;
     so.force = a.force;
+    if (!a.no_figures)
+        so.picture = study_picture(con);
     if (!a.mesh.empty()) {
         if (!a.dir.empty() || a.reference.empty() || a.outdir.empty())
             throw CommandError(usage_error, "study --mesh needs --reference and -o, and no DIR");
@@ -93,6 +122,21 @@ int run_study(const StudyArgs& a, const Console& con)
 
 } // namespace
 
+std::function<bool(const fs::path&, const fs::path&)> study_picture(const Console& con)
+{
+    return [&con](const fs::path& vtu, const fs::path& png) {
+        try {
+            const StudyFigureArgs f{vtu, png};
+            return render_pictures([&] { draw_study_figure(f); },
+                                   {"study-figure", vtu.string(), "-o", png.string(), "--force"}, con);
+        } catch (const Error& e) {
+            // The results are written: a picture that fails is only a warning.
+            con(MessageKind::warning, std::string("the results picture could not be drawn: ") + e.what());
+            return false;
+        }
+    };
+}
+
 void add_study_command(CLI::App& app, const Console& con, std::vector<Command>& out)
 {
     auto a = std::make_shared<StudyArgs>();
@@ -114,8 +158,28 @@ void add_study_command(CLI::App& app, const Console& con, std::vector<Command>& 
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     c->add_flag("--no-population", a->no_population, "with DIR: do not write the population table again");
+    c->add_flag("--no-figures", a->no_figures, "skip the results picture (von_mises.png) of each subject");
     c->add_flag("-f,--force", a->force, "replace earlier study results");
     out.push_back({c, [a, &con] { return run_study(*a, con); }});
+
+    auto f = std::make_shared<StudyFigureArgs>();
+    auto force = std::make_shared<bool>(false);
+    CLI::App* fc = app.add_subcommand(
+        "study-figure", "picture of a study's results: the mesh coloured by von Mises stress (needs a display or "
+                        "xvfb-run; `study` calls it itself)");
+    fc->add_option("RESULTS", f->results, "results.vtu of `hexmap study`")->required();
+    fc->add_option("-o,--output", f->output, "the PNG to write")->required();
+    fc->add_flag("-f,--force", *force, "overwrite the PNG");
+    out.push_back({fc, [f, force, &con] {
+                       check_outputs({f->output}, *force);
+                       if (!render::display_available())
+                           throw IoError("no display to render on; run this command under xvfb-run "
+                                         "(xvfb-run -a hexmap study-figure ...); nothing written");
+                       draw_study_figure(*f);
+                       if (!con.quiet)
+                           std::printf("wrote         %s\n", f->output.string().c_str());
+                       return ok;
+                   }});
 }
 
 } // namespace hexmap::cli

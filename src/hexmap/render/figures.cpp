@@ -228,6 +228,45 @@ void render_mesh_quality(const std::filesystem::path& png, const HexMesh& mesh, 
     write_png(png, w);
 }
 
+void render_mesh_field(const std::filesystem::path& png, const HexMesh& mesh, const std::vector<double>& values,
+                       const std::string& heading, const std::string& label, double max_value,
+                       const FigureOptions& options)
+{
+    if (values.size() != mesh.points.size())
+        throw InvalidInput("render_mesh_field: one value per node is needed");
+    auto grid = to_grid(mesh.points, mesh.elements);
+    vtkNew<vtkDoubleArray> v;
+    v->SetName("value");
+    double largest = 0;
+    for (double x : values) {
+        v->InsertNextValue(x);
+        largest = std::max(largest, x);
+    }
+    grid->GetPointData()->SetScalars(v);
+    const double top = max_value > 0 ? max_value : std::max(largest, 1e-12);
+    vtkNew<vtkDataSetSurfaceFilter> faces;
+    faces->SetInputData(grid);
+    vtkNew<vtkLookupTable> lut;
+    lut->SetTableRange(0, top);
+    lut->SetHueRange(0.66, 0.0); // blue (low) to red (high)
+    lut->Build();
+    vtkNew<vtkPolyDataMapper> m;
+    m->SetInputConnection(faces->GetOutputPort());
+    m->SetScalarModeToUsePointData();
+    m->SetLookupTable(lut);
+    m->SetScalarRange(0, top);
+    vtkNew<vtkActor> a;
+    a->SetMapper(m);
+    vtkNew<vtkRenderer> ren;
+    ren->SetBackground(1, 1, 1);
+    ren->AddActor(a);
+    colour_bar(ren, lut, label.c_str());
+    title(ren, heading);
+    frame(ren);
+    auto w = window_for(ren, options);
+    write_png(png, w);
+}
+
 void render_surface_distance(const std::filesystem::path& png, const TriangleSurface& surface,
                              const std::vector<double>& distance, double max_mm, const FigureOptions& options)
 {

@@ -41,6 +41,13 @@ void render_surface_distance(const std::filesystem::path& png, const TriangleSur
 void render_histograms(const std::filesystem::path& png, const std::vector<std::string>& names,
                        const std::vector<std::vector<std::size_t>>& histograms, const FigureOptions& options = {});
 
+/// The mesh's boundary coloured by a value per node (a stress, MPa), with a colour bar called
+/// `label`; the scale runs from 0 to `max_value` (<= 0: the largest value), higher values in its
+/// top colour. \throw InvalidInput when `values` has not one value per node; IoError as above.
+void render_mesh_field(const std::filesystem::path& png, const HexMesh& mesh, const std::vector<double>& values,
+                       const std::string& title, const std::string& label, double max_value = 0,
+                       const FigureOptions& options = {});
+
 /// \brief A shape mode: the mesh's boundary three times side by side, at `mesh.points` minus
 /// `factor` times `displacement`, at `mesh.points`, and plus it, all coloured by the length of the
 /// displacement shown (factor times `displacement`, mm), in one view so that sizes compare.

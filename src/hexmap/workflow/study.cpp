@@ -442,7 +442,8 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
     for (const StudyLoad& l : study.loads)
         r.applied_force += r.frame.direction(l.force);
 
-    const std::vector<fs::path> outputs = {outdir / "study.inp", outdir / "results.json", outdir / "results.vtu"};
+    const std::vector<fs::path> outputs = {outdir / "study.inp", outdir / "results.json", outdir / "results.vtu",
+                                           outdir / "von_mises.png"};
     if (!options.force)
         for (const fs::path& p : outputs)
             if (fs::exists(p))
@@ -535,6 +536,8 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
             d.values.insert(d.values.end(), {x.x(), x.y(), x.z()});
         wo.point_data = {d, vm};
         io::write_hex_mesh(outputs[2], subject, wo);
+        if (options.picture && !options.picture(outputs[2], outputs[3]))
+            report(progress, MessageKind::warning, "study " + study.name + ": the results picture could not be drawn");
     }
     json j = to_json(r);
     j["study"] = study.name;

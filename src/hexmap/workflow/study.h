@@ -33,6 +33,7 @@
 /// - `material`: one homogeneous linear-elastic material (MPa; `density` t/mm^3 optional).
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -143,11 +144,14 @@ struct SolveStudyOptions {
     int threads = 1;     ///< OMP_NUM_THREADS of ccx
     double timeout = 0;  ///< seconds; 0: none
     bool force = false;  ///< replace an earlier study folder
+    /// Draws the results picture (`von_mises.png` from `results.vtu`); returns whether it was
+    /// drawn. Supplied by the caller, so that rendering stays out of the library; empty: none.
+    std::function<bool(const fs::path& results_vtu, const fs::path& png)> picture;
 };
 
 /// Solves the study on one subject: writes `outdir`/study.inp, runs ccx there, reads the results
-/// and writes `outdir`/results.json and `outdir`/results.vtu (the mesh with point data
-/// `displacement` (mm) and `von_mises` (MPa)). The reference mesh gives the regions' ids and the
+/// and writes `outdir`/results.json, `outdir`/results.vtu (the mesh with point data
+/// `displacement` (mm) and `von_mises` (MPa)) and, with `options.picture`, `outdir`/von_mises.png. The reference mesh gives the regions' ids and the
 /// frame. \throw IoError (files), InvalidInput (numberings differ, a region empty); a run that does
 /// not converge is a result (`converged` false), not an exception.
 StudyResult solve_study(const Study& study, const HexMesh& reference, const HexMesh& subject, const fs::path& outdir,
