@@ -47,6 +47,7 @@ add_library(hexmap
   src/hexmap/io/read_febio.cpp
   src/hexmap/io/read_gmsh.cpp
   src/hexmap/io/npy.cpp
+  src/hexmap/io/image.cpp
   # algorithms: one per file, a folder per stage of the pipeline
   src/hexmap/algorithms/spatial.cpp
   src/hexmap/algorithms/registration/registration.cpp
@@ -74,6 +75,7 @@ add_library(hexmap
   src/hexmap/algorithms/quality/surface_check.cpp
   src/hexmap/algorithms/quality/connectivity_hash.cpp
   src/hexmap/algorithms/population/shape_model.cpp
+  src/hexmap/algorithms/material/bone_material.cpp
   src/hexmap/algorithms/pipeline.cpp
   # render: text charts (SVG) need no rendering library; the VTK pictures are hexmap_render's
   src/hexmap/render/svg_chart.cpp
@@ -86,7 +88,7 @@ target_include_directories(hexmap PUBLIC
 target_link_libraries(hexmap
   PUBLIC Eigen3::Eigen
   PRIVATE nanoflann::nanoflann TBB::tbb
-          VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy)
+          VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy VTK::IOImage)
 hexmap_set_warnings(hexmap)
 configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hexmap/version.h @ONLY)
 
@@ -122,7 +124,8 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_run.cpp
   apps/hexmap/cmd_correspondence.cpp
   apps/hexmap/cmd_batch.cpp
-  apps/hexmap/cmd_population.cpp)
+  apps/hexmap/cmd_population.cpp
+  apps/hexmap/cmd_material.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::workflow hexmap::render CLI11::CLI11)
 hexmap_set_warnings(hexmap_cli)

@@ -28,9 +28,11 @@ add_executable(hexmap_tests
   npy_test.cpp
   svg_chart_test.cpp
   population_test.cpp
+  image_test.cpp
+  bone_material_test.cpp
 )
 target_link_libraries(hexmap_tests PRIVATE hexmap::hexmap hexmap::workflow GTest::gtest
-  VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage nlohmann_json::nlohmann_json)
+  VTK::IOLegacy VTK::IOXML VTK::FiltersVerdict VTK::CommonDataModel VTK::IOImage VTK::FiltersCore nlohmann_json::nlohmann_json)
 target_compile_definitions(hexmap_tests PRIVATE
   HEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   HEXMAP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"

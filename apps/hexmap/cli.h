@@ -70,6 +70,7 @@ void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& 
 /// empty when they parse. Batch checks each subject's run with it before running any.
 std::string run_arguments_error(const std::vector<std::string>& args);
 void add_population_command(CLI::App& app, const Console& con, std::vector<Command>& out);
+void add_material_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()

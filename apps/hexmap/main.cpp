@@ -23,6 +23,7 @@ int main(int argc, char** argv)
     add_correspondence_command(app, con, commands);
     add_batch_command(app, con, commands);
     add_population_command(app, con, commands);
+    add_material_command(app, con, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
