@@ -135,7 +135,7 @@ INSTANTIATE_TEST_SUITE_P(
                       RampCase{"default_HU", 0, 0.0008, 6850, 1.49, MaterialIntegration::hounsfield},
                       RampCase{"calibrated_E", 0.1, 0.0007, 8000, 1.8, MaterialIntegration::youngs_modulus},
                       RampCase{"cubic_E", 0.05, 0.001, 3000, 3.0, MaterialIntegration::youngs_modulus}),
-    [](const auto& info) { return std::string(info.param.name); });
+    [](const auto& param_info) { return std::string(param_info.param.name); });
 
 /// A frustum (a square of side 6 mm at height 0 narrowing to 2 mm at height 5, so |det J| varies
 /// through the element), turned by `rot`, with HU linear along its axis: its modulus is the
@@ -208,8 +208,9 @@ TEST(BoneMaterial, BinsHoldEveryElementOnceWithTheirMeanModulus)
             EXPECT_NEAR(m.density, rho * 1e-9, 1e-12 * rho);
             EXPECT_DOUBLE_EQ(m.poisson_ratio, 0.3);
             EXPECT_EQ(m.elements, elements);
-            if (b > 0)
+            if (b > 0) {
                 EXPECT_GT(r.bins[b].youngs_modulus, r.bins[b - 1].youngs_modulus);
+            }
             std::printf(" %s %.0f MPa x %zu", m.name.c_str(), m.youngs_modulus, m.elements.size());
             ++b;
         }
@@ -388,7 +389,8 @@ TEST(BoneMaterialCcxSlow, BeamWithBinnedMaterialsStretchesByItsSlicesCompliance)
 
     hexmap::io::FeExportOptions fo;
     fo.materials = r.materials;
-    std::string deck = hexmap::io::abaqus_text(mesh, fo, "beam.inp");
+    hexmap::io::write_abaqus(dir / "beam.inp", mesh, fo);
+    std::string deck;
     const std::vector<int> fixed = nodes_at_z(mesh, 0), loaded = nodes_at_z(mesh, len);
     auto nset = [&](const std::string& name, const std::vector<int>& ids) {
         deck += "*NSET, NSET=" + name + "\n";
@@ -402,7 +404,7 @@ TEST(BoneMaterialCcxSlow, BeamWithBinnedMaterialsStretchesByItsSlicesCompliance)
     for (int n : loaded)
         deck += std::to_string(n + 1) + ", 3, " + std::to_string(force / static_cast<double>(loaded.size())) + "\n";
     deck += "*NODE PRINT, NSET=TOP\nU\n*END STEP\n";
-    std::ofstream(dir / "beam.inp") << deck;
+    std::ofstream(dir / "beam.inp", std::ios::app) << deck;
     const std::string log =
         hexmap::test::run_command("cd '" + dir.string() + "' && OMP_NUM_THREADS=1 ccx -i beam 2>&1", status);
     ASSERT_EQ(status, 0) << log;

@@ -96,11 +96,11 @@ void expect_geometry(const ScalarImage& img, const std::function<Vec3(double, do
     bool inside = false;
     EXPECT_NEAR(img.value_at(world(-0.4, 0, 0), &inside), field(0, 0, 0), 1e-3);
     EXPECT_TRUE(inside);
-    img.value_at(world(-0.6, 0, 0), &inside);
+    (void)img.value_at(world(-0.6, 0, 0), &inside);
     EXPECT_FALSE(inside);
-    img.value_at(world(2, 2, nz - 0.4), &inside);
+    (void)img.value_at(world(2, 2, nz - 0.6), &inside);
     EXPECT_TRUE(inside);
-    img.value_at(world(2, 2, nz + 1), &inside);
+    (void)img.value_at(world(2, 2, nz + 1), &inside);
     EXPECT_FALSE(inside);
 }
 
@@ -148,7 +148,7 @@ TEST_P(ImageAxisAligned, VoxelsLandAtOriginPlusSpacing)
 INSTANTIATE_TEST_SUITE_P(Formats, ImageAxisAligned,
                          ::testing::Values(AxisAlignedCase{"metaimage", "ct.mha"}, AxisAlignedCase{"vti", "ct.vti"},
                                            AxisAlignedCase{"legacy_vtk", "ct.vtk"}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 struct NiftiCase {
     const char* name;
@@ -191,7 +191,7 @@ TEST_P(ImageNifti, VoxelsLandWhereTheMatrixPutsThem)
 INSTANTIATE_TEST_SUITE_P(Matrices, ImageNifti,
                          ::testing::Values(NiftiCase{"qform", "ct.nii", false}, NiftiCase{"sform", "ct.nii", true},
                                            NiftiCase{"qform_gz", "ct.nii.gz", false}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& param_info) { return std::string(param_info.param.name); });
 
 /// Whatever goes wrong, the message names the file and says what.
 void expect_io_error(const fs::path& p, const std::string& what)
@@ -218,7 +218,9 @@ TEST_F(ImageTest, BadFilesNameTheFileAndTheProblem)
     expect_io_error(dir_ / "ct.png", "unknown image file extension");
     // A directory without DICOM files.
     fs::create_directories(dir_ / "empty_series");
-    expect_io_error(dir_ / "empty_series", "");
+    expect_io_error(dir_ / "empty_series", "no file in this directory");
+    std::ofstream(dir_ / "empty_series" / "IM0001") << "not DICOM";
+    expect_io_error(dir_ / "empty_series", "cannot read");
 
     // One slice is not a volume; two components are not a scalar.
     {

@@ -193,6 +193,12 @@ ScalarImage read_nifti(const fs::path& path)
 
 ScalarImage read_dicom(const fs::path& dir)
 {
+    std::error_code ec;
+    bool any_file = false;
+    for (const fs::directory_entry& f : fs::directory_iterator(dir, ec))
+        any_file = any_file || f.is_regular_file(ec);
+    if (!any_file)
+        fail(dir, "no file in this directory (a DICOM series directory is expected)");
     vtkNew<vtkDICOMImageReader> reader;
     reader->SetDirectoryName(dir.string().c_str());
     update(reader, dir);
