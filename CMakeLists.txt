@@ -46,6 +46,8 @@ add_library(hexmap
   src/hexmap/io/read_abaqus.cpp
   src/hexmap/io/read_febio.cpp
   src/hexmap/io/read_gmsh.cpp
+  src/hexmap/io/read_frd.cpp
+  src/hexmap/io/read_ccx_dat.cpp
   src/hexmap/io/npy.cpp
   src/hexmap/io/image.cpp
   # algorithms: one per file, a folder per stage of the pipeline
@@ -63,6 +65,7 @@ add_library(hexmap
   src/hexmap/algorithms/meshing/seeding.cpp
   src/hexmap/algorithms/meshing/meshing.cpp
   src/hexmap/algorithms/meshing/carried_mesh.cpp
+  src/hexmap/algorithms/meshing/quadratic.cpp
   src/hexmap/algorithms/improvement/linear_program.cpp
   src/hexmap/algorithms/improvement/hex_optimization.cpp
   src/hexmap/algorithms/improvement/untangle.cpp
@@ -75,6 +78,8 @@ add_library(hexmap
   src/hexmap/algorithms/quality/surface_check.cpp
   src/hexmap/algorithms/quality/connectivity_hash.cpp
   src/hexmap/algorithms/population/shape_model.cpp
+  src/hexmap/algorithms/study/regions.cpp
+  src/hexmap/algorithms/study/frame.cpp
   src/hexmap/algorithms/material/bone_material.cpp
   src/hexmap/algorithms/pipeline.cpp
   # render: text charts (SVG) need no rendering library; the VTK pictures are hexmap_render's
@@ -109,7 +114,10 @@ add_library(hexmap_workflow
   src/hexmap/workflow/run_subject.cpp
   src/hexmap/workflow/manifest.cpp
   src/hexmap/workflow/batch.cpp
-  src/hexmap/workflow/population.cpp)
+  src/hexmap/workflow/population.cpp
+  src/hexmap/workflow/process.cpp
+  src/hexmap/workflow/calculix.cpp
+  src/hexmap/workflow/study.cpp)
 add_library(hexmap::workflow ALIAS hexmap_workflow)
 target_link_libraries(hexmap_workflow PUBLIC hexmap::hexmap nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_workflow)
@@ -125,6 +133,7 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_correspondence.cpp
   apps/hexmap/cmd_batch.cpp
   apps/hexmap/cmd_population.cpp
+  apps/hexmap/cmd_study.cpp
   apps/hexmap/cmd_material.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::workflow hexmap::render CLI11::CLI11)

@@ -15,8 +15,11 @@ add_executable(hexmap_tests
   linear_program_test.cpp
   fidelity_test.cpp
   fe_export_test.cpp
+  quadratic_test.cpp
   fe_import_test.cpp
   calculix_test.cpp
+  frd_test.cpp
+  calculix_run_test.cpp
   cli_test.cpp
   templates_test.cpp
   correspondence_test.cpp
@@ -28,6 +31,7 @@ add_executable(hexmap_tests
   npy_test.cpp
   svg_chart_test.cpp
   population_test.cpp
+  study_test.cpp
   image_test.cpp
   bone_material_test.cpp
 )
