@@ -464,7 +464,7 @@ TEST(BoneMaterialCli, WritesTheMeshWithItsMaterialsAndRefusesAnUncoveredMesh)
 
     const hexmap::test::CliOutcome ok = hexmap::test::run_hexmap(
         "material " + (dir / "mesh.vtu").string() + " --ct " + (dir / "ct.mha").string() + " --bins 3 -o " +
-            (dir / "out.vtu").string() + " --report " + (dir / "materials.json").string(),
+            (dir / "out.vtu").string() + " -o " + (dir / "out.inp").string() + " --report " + (dir / "materials.json").string(),
         dir);
     ASSERT_EQ(ok.code, 0) << ok.err;
     EXPECT_NE(ok.out.find("MAT_3"), std::string::npos) << ok.out;
@@ -481,6 +481,11 @@ TEST(BoneMaterialCli, WritesTheMeshWithItsMaterialsAndRefusesAnUncoveredMesh)
     ASSERT_NE(it, g.cell_data.end());
     ASSERT_EQ(it->values.size(), mesh.elements.size());
     EXPECT_LT(it->values.front(), it->values.back());
+    const std::string inp = hexmap::test::slurp(dir / "out.inp");
+    for (int m = 1; m <= 3; ++m)
+        EXPECT_NE(inp.find("*SOLID SECTION, ELSET=MAT_" + std::to_string(m) + ", MATERIAL=MAT_" + std::to_string(m)),
+                  std::string::npos)
+            << m;
 
     // A mesh away from the CT: invalid input (4), nothing written.
     HexMesh far = mesh;
