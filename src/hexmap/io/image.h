@@ -9,7 +9,8 @@
 ///   kept as RAS. The stored values are rescaled by scl_slope / scl_inter when scl_slope != 0.
 /// - MetaImage (`.mha`, `.mhd`), NRRD (`.nrrd`, `.nhdr`), VTK image data (`.vti`) and legacy VTK
 ///   structured points (`.vtk`): origin, spacing and (where VTK reads one) direction as VTK's
-///   reader gives them; VTK 9.1's MetaImage and NRRD readers read no direction (axis-aligned).
+///   reader gives them (an oblique MetaImage TransformMatrix or NRRD space directions may not be
+///   carried by VTK 9.1's readers: not checked here).
 ///   ITK and DICOM-derived files are in LPS (+x left, +y posterior).
 /// - A DICOM series (a directory): stored values times RescaleSlope plus RescaleIntercept (HU for
 ///   CT); ImagePositionPatient and PixelSpacing in the patient (LPS) frame. Only axis-aligned
