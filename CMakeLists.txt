@@ -49,6 +49,7 @@ add_library(hexmap
   src/hexmap/io/read_frd.cpp
   src/hexmap/io/read_ccx_dat.cpp
   src/hexmap/io/npy.cpp
+  src/hexmap/io/image.cpp
   # algorithms: one per file, a folder per stage of the pipeline
   src/hexmap/algorithms/spatial.cpp
   src/hexmap/algorithms/registration/registration.cpp
@@ -79,6 +80,7 @@ add_library(hexmap
   src/hexmap/algorithms/population/shape_model.cpp
   src/hexmap/algorithms/study/regions.cpp
   src/hexmap/algorithms/study/frame.cpp
+  src/hexmap/algorithms/material/bone_material.cpp
   src/hexmap/algorithms/pipeline.cpp
   # render: text charts (SVG) need no rendering library; the VTK pictures are hexmap_render's
   src/hexmap/render/svg_chart.cpp
@@ -91,7 +93,7 @@ target_include_directories(hexmap PUBLIC
 target_link_libraries(hexmap
   PUBLIC Eigen3::Eigen
   PRIVATE nanoflann::nanoflann TBB::tbb
-          VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy)
+          VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy VTK::IOImage)
 hexmap_set_warnings(hexmap)
 configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/hexmap/version.h @ONLY)
 
@@ -131,7 +133,8 @@ add_executable(hexmap_cli
   apps/hexmap/cmd_correspondence.cpp
   apps/hexmap/cmd_batch.cpp
   apps/hexmap/cmd_population.cpp
-  apps/hexmap/cmd_study.cpp)
+  apps/hexmap/cmd_study.cpp
+  apps/hexmap/cmd_material.cpp)
 set_target_properties(hexmap_cli PROPERTIES OUTPUT_NAME hexmap)
 target_link_libraries(hexmap_cli PRIVATE hexmap::workflow hexmap::render CLI11::CLI11)
 hexmap_set_warnings(hexmap_cli)

@@ -74,6 +74,7 @@ void add_study_command(CLI::App& app, const Console& con, std::vector<Command>& 
 /// The results picture of a study (`study-figure`, under xvfb-run when there is no display), for
 /// workflow::SolveStudyOptions::picture.
 std::function<bool(const fs::path& results_vtu, const fs::path& png)> study_picture(const Console& con);
+void add_material_command(CLI::App& app, const Console& con, std::vector<Command>& out);
 
 /// Accepts a finite number > 0 (an element size in mm, an element count).
 inline CLI::Validator positive()

@@ -24,6 +24,7 @@ int main(int argc, char** argv)
     add_batch_command(app, con, commands);
     add_population_command(app, con, commands);
     add_study_command(app, con, commands);
+    add_material_command(app, con, commands);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
