@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <string>
 
@@ -11,7 +12,13 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <vtkFloatArray.h>
+#include <vtkImageData.h>
+#include <vtkMetaImageWriter.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
 
+#include "cli_runner.h"
 #include "fe_test_util.h"
 #include "hexmap/algorithms/pipeline.h"
 #include "hexmap/algorithms/quality/surface_check.h"
@@ -459,6 +466,69 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
     std::printf("[ STUDY    ] femur (the last one): max displacement %.2f mm, von Mises p95 %.1f MPa, "
                 "balance %.1e, ccx %.1f s\n",
                 r.max_displacement, r.von_mises_p95, r.balance, r.seconds);
+}
+
+} // namespace
+
+
+namespace {
+
+/// A CT over the bar (10 x 10 x 100 mm and a margin) as a MetaImage file, HU = hu(z).
+void write_bar_ct(const fs::path& file, const std::function<double(double)>& hu)
+{
+    const int nx = 13, ny = 13, nz = 105;
+    vtkNew<vtkImageData> img;
+    img->SetDimensions(nx, ny, nz);
+    img->SetOrigin(-1.5, -1.5, -2);
+    img->SetSpacing(1.0, 1.0, 1.0);
+    vtkNew<vtkFloatArray> a;
+    a->SetNumberOfTuples(static_cast<vtkIdType>(nx) * ny * nz);
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i)
+                a->SetValue(i + nx * (j + static_cast<vtkIdType>(ny) * k), static_cast<float>(hu(-2.0 + k)));
+    img->GetPointData()->SetScalars(a);
+    vtkNew<vtkMetaImageWriter> w;
+    w->SetFileName(file.string().c_str());
+    w->SetInputData(img);
+    w->Write();
+}
+
+// Bone material from CT in a study: a uniform CT whose calibration and power law give the
+// homogeneous study's modulus bends the bar exactly as that study does; a ramp along the bar
+// gives several materials, and the bar bends more than with the stiffest of them alone.
+TEST_F(StudySolveTest, MaterialFromTheSubjectsCt)
+{
+    const HexMesh ref = bar();
+    json j = bar_study();
+    j["loads"][0]["force"] = json::array({100, 0, 0});
+    const auto homogeneous = hexmap::workflow::parse_study(j, "bar.json");
+    j["material"] = json::parse(R"({"ct": {"calibration": [0, 0.001], "power": [10000, 1], "bins": 5,
+                                           "poisson_ratio": 0.25}})");
+    const auto from_ct = hexmap::workflow::parse_study(j, "bar.json");
+    ASSERT_TRUE(from_ct.ct_material.has_value());
+    fs::create_directories(dir_);
+    write_bar_ct(dir_ / "uniform.mha", [](double) { return 1000.0; }); // rho 1 g/cm^3, E 10000 MPa
+    write_bar_ct(dir_ / "ramp.mha", [](double z) { return 500.0 + 5.0 * z; }); // E 5000..10000 along the bar
+
+    const auto h = hexmap::workflow::solve_study(homogeneous, ref, ref, dir_ / "homogeneous");
+    EXPECT_THROW(hexmap::workflow::solve_study(from_ct, ref, ref, dir_ / "no_ct"), hexmap::InvalidInput);
+    hexmap::workflow::SolveStudyOptions o;
+    o.ct = dir_ / "uniform.mha";
+    const auto u = hexmap::workflow::solve_study(from_ct, ref, ref, dir_ / "uniform", o);
+    ASSERT_TRUE(h.converged && u.converged) << h.message << u.message;
+    EXPECT_EQ(u.materials, 1);
+    EXPECT_NEAR(u.max_displacement, h.max_displacement, 1e-4 * h.max_displacement);
+    o.ct = dir_ / "ramp.mha";
+    const auto r = hexmap::workflow::solve_study(from_ct, ref, ref, dir_ / "ramp", o);
+    ASSERT_TRUE(r.converged) << r.message;
+    EXPECT_EQ(r.materials, 5);
+    EXPECT_GT(r.max_displacement, 1.05 * h.max_displacement);
+    EXPECT_LT(r.balance, 1e-6);
+    std::cout << "[ STUDY    ] CT material: uniform " << u.max_displacement << " mm (homogeneous " << h.max_displacement
+              << "), ramp " << r.max_displacement << " mm with " << r.materials << " materials\n";
+    const std::string deck = hexmap::test::slurp(dir_ / "ramp" / "study.inp");
+    EXPECT_NE(deck.find("*MATERIAL, NAME=MAT_5"), std::string::npos);
 }
 
 } // namespace

@@ -61,6 +61,15 @@ TEST_F(ManifestTest, ReadsASpreadsheetsByteOrderMarkAndLineEnds)
     EXPECT_EQ(r.subjects[0].surface, dir_ / "a.stl");
 }
 
+TEST_F(ManifestTest, ACtColumnGivesEachSubjectsCt)
+{
+    const auto r = read_manifest(write("subject,surface,ct\nA,a.stl,scans/a.nii.gz\nB,b.stl,\nC,c.stl,/abs/c.mha\n"), {});
+    ASSERT_EQ(r.subjects.size(), 3u);
+    EXPECT_EQ(r.subjects[0].ct, dir_ / "scans/a.nii.gz");
+    EXPECT_TRUE(r.subjects[1].ct.empty());
+    EXPECT_EQ(r.subjects[2].ct, fs::path("/abs/c.mha"));
+}
+
 TEST_F(ManifestTest, AnExplicitMirrorAxisWins)
 {
     workflow::ManifestOptions o;

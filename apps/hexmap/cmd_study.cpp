@@ -16,7 +16,7 @@ namespace hexmap::cli {
 namespace {
 
 struct StudyArgs {
-    fs::path study, dir, reference, mesh, outdir, ccx;
+    fs::path study, dir, reference, mesh, outdir, ccx, ct;
     std::vector<std::string> subjects;
     int threads = 1;
     double timeout = 0;
@@ -70,6 +70,7 @@ int run_study(const StudyArgs& a, const Console& con)
     so.threads = a.threads;
     so.timeout = a.timeout;
     so.force = a.force;
+    so.ct = a.ct;
     if (!a.no_figures)
         so.picture = study_picture(con);
     if (!a.mesh.empty()) {
@@ -151,6 +152,7 @@ void add_study_command(CLI::App& app, const Console& con, std::vector<Command>& 
                   "default DIR/study/reference/mesh.vtu, made on first use");
     c->add_option("--mesh", a->mesh, "one subject's mesh (with --reference and -o)");
     c->add_option("-o,--output", a->outdir, "with --mesh: the folder of study.inp, results.json, results.vtu");
+    c->add_option("--ct", a->ct, "with --mesh: the subject's CT, for a study with CT material (in the mesh's frame, mm)");
     c->add_option("--subject", a->subjects, "with DIR: only these subjects (repeat the option)");
     c->add_option("--ccx", a->ccx, "the CalculiX binary (default: HEXMAP_CCX, else ccx on PATH)");
     c->add_option("--threads", a->threads, "solver threads of each ccx run")->check(CLI::Range(1, 256))->capture_default_str();

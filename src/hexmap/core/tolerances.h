@@ -18,5 +18,8 @@ inline constexpr double enclose_margin = 0.01;
 /// A shape mode whose standard deviation per point (RMS over the points) is below this fraction
 /// of the mean shape's RMS size carries no direction (numerical noise of aligned equal shapes).
 inline constexpr double negligible_shape_mode = 1e-9;
+/// Element moduli that differ by less than this fraction of the largest are one material (a
+/// uniform CT integrates to moduli that differ in their last digits only).
+inline constexpr double negligible_modulus_spread = 1e-6;
 
 } // namespace hexmap::tolerance

@@ -167,6 +167,8 @@ json plan_batch(const BatchOptions& o)
                                     {"mirror", e.mirror_axis < 0 ? json(nullptr) : json(axis_names[e.mirror_axis])},
                                     {"outdir", dir.string()},
                                     {"run", run}});
+        if (!e.ct.empty())
+            plan["subjects"].back()["ct"] = e.ct.string();
     }
     return plan;
 }

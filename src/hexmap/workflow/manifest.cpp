@@ -67,7 +67,7 @@ Manifest read_manifest(const fs::path& file, const ManifestOptions& options)
     std::string line;
     int number = 0;
     std::vector<std::string> header;
-    int col_subject = -1, col_surface = -1, col_side = -1, col_mirror = -1, col_options = -1;
+    int col_subject = -1, col_surface = -1, col_side = -1, col_mirror = -1, col_options = -1, col_ct = -1;
     std::set<std::string> seen;
     while (std::getline(in, line)) {
         ++number;
@@ -87,10 +87,11 @@ Manifest read_manifest(const fs::path& file, const ManifestOptions& options)
                            : n == "side"    ? &col_side
                            : n == "mirror"  ? &col_mirror
                            : n == "options" ? &col_options
+                           : n == "ct"      ? &col_ct
                                             : nullptr;
                 if (!col)
                     throw InvalidInput(where + ": unknown column '" + f[i] +
-                                       "' (the columns are subject, surface, side, mirror, options)");
+                                       "' (the columns are subject, surface, side, mirror, options, ct)");
                 if (*col >= 0)
                     throw InvalidInput(where + ": column '" + f[i] + "' given twice");
                 *col = static_cast<int>(i);
@@ -142,6 +143,10 @@ Manifest read_manifest(const fs::path& file, const ManifestOptions& options)
                 e.mirror_axis = -1;
             else if (!ax.empty())
                 throw InvalidInput(where + ": mirror '" + f[static_cast<size_t>(col_mirror)] + "' must be x, y or z");
+        }
+        if (col_ct >= 0 && !f[static_cast<size_t>(col_ct)].empty()) {
+            const fs::path ct = f[static_cast<size_t>(col_ct)];
+            e.ct = (ct.is_absolute() ? ct : base / ct).lexically_normal();
         }
         if (col_options >= 0) {
             std::istringstream words(f[static_cast<size_t>(col_options)]);

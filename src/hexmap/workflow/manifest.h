@@ -9,6 +9,8 @@
 ///             mirrored in ManifestOptions::side_mirror_axis)
 ///   mirror    optional; `x`, `y` or `z`: mirror this subject in that axis (overrides `side`)
 ///   options   optional; more `hexmap run` options for this subject, separated by spaces
+///   ct        optional; the subject's CT volume (relative like `surface`), for a study whose bone
+///             material comes from CT (study.h)
 /// Fields may be quoted ("a, b"; "" for a quote). Blank lines and lines starting with '#' are skipped.
 
 #include <filesystem>
@@ -26,6 +28,7 @@ struct ManifestEntry {
     std::string side;                 ///< "", "left" or "right"
     int mirror_axis = -1;             ///< -1 none; 0, 1, 2 for x, y, z (resolved from `side` too)
     std::vector<std::string> options; ///< extra run options
+    fs::path ct;                      ///< absolute, or empty
     int line = 0;                     ///< in the manifest, from 1
 };
 

@@ -12,6 +12,7 @@
 #include "hexmap/core/errors.h"
 #include "hexmap/core/hex.h"
 #include "hexmap/io/atomic_file.h"
+#include "hexmap/io/image.h"
 #include "hexmap/io/mesh_io.h"
 #include "hexmap/io/read_ccx_dat.h"
 #include "hexmap/io/read_frd.h"
@@ -147,7 +148,44 @@ Study parse_study(const json& j, const std::string& file)
             bad(file, "element_type", "must be a string");
         s.element_type = element_type_of(j["element_type"].get<std::string>(), file);
     }
-    if (j.contains("material")) {
+    if (j.contains("material") && j["material"].is_object() && j["material"].contains("ct")) {
+        const json& c = j["material"]["ct"];
+        if (!c.is_object())
+            bad(file, "material.ct", "must be an object (calibration, power, bins, poisson_ratio, min_youngs_modulus)");
+        BoneMaterialOptions bo;
+        for (const auto& [k, v] : c.items()) {
+            const std::string key = "material.ct." + k;
+            if (k == "calibration" || k == "power") {
+                if (!v.is_array() || v.size() != 2)
+                    bad(file, key, "must be a list of two numbers");
+                const double a = number(v[0], file, key), b = number(v[1], file, key);
+                if (k == "calibration") {
+                    bo.calibration_a = a;
+                    bo.calibration_b = b;
+                } else {
+                    bo.power_c = a;
+                    bo.power_d = b;
+                    if (!(a > 0) || !(b > 0))
+                        bad(file, key, "needs c > 0 MPa and d > 0");
+                }
+            } else if (k == "bins") {
+                if (!v.is_number_integer() || v.get<int>() < 1 || v.get<int>() > 1000)
+                    bad(file, key, "must be an integer from 1 to 1000");
+                bo.bins = v.get<int>();
+            } else if (k == "poisson_ratio") {
+                bo.poisson_ratio = number(v, file, key);
+                if (!(bo.poisson_ratio > -1 && bo.poisson_ratio < 0.5))
+                    bad(file, key, "must lie in (-1, 0.5)");
+            } else if (k == "min_youngs_modulus") {
+                bo.min_youngs_modulus = number(v, file, key);
+                if (!(bo.min_youngs_modulus > 0))
+                    bad(file, key, "must be > 0 MPa");
+            } else {
+                bad(file, key, "is not a key of a CT material (calibration, power, bins, poisson_ratio, min_youngs_modulus)");
+            }
+        }
+        s.ct_material = bo;
+    } else if (j.contains("material")) {
         const json& m = j["material"];
         s.youngs_modulus = number(member(m, "youngs_modulus", file, "material"), file, "material.youngs_modulus");
         if (m.contains("poisson_ratio"))
@@ -329,7 +367,7 @@ std::vector<std::pair<int, Vec3>> nodal_forces(const StudyLoad& load, const io::
 }
 
 std::string study_deck(const Study& study, const std::vector<io::FeRegion>& regions, const HexMesh& subject,
-                       const SubjectFrame& frame)
+                       const SubjectFrame& frame, const std::vector<io::FeMaterial>& materials)
 {
     io::FeExportOptions o;
     o.element_type = study.element_type;
@@ -342,7 +380,7 @@ std::string study_deck(const Study& study, const std::vector<io::FeRegion>& regi
     m.elements.resize(subject.elements.size());
     for (std::size_t e = 0; e < m.elements.size(); ++e)
         m.elements[e] = static_cast<int>(e);
-    o.materials = {m};
+    o.materials = materials.empty() ? std::vector<io::FeMaterial>{m} : materials;
     for (const io::FeRegion& r : regions) {
         for (int n : r.nodes)
             if (n < 0 || static_cast<std::size_t>(n) >= subject.points.size())
@@ -425,6 +463,8 @@ nlohmann::json to_json(const StudyResult& r)
                                 {"von_mises_p95_MPa", g.von_mises_p95},
                                 {"max_displacement_mm", g.max_displacement}});
     j["ccx_seconds"] = r.seconds;
+    j["materials"] = r.materials;
+    j["ct_inside_fraction"] = r.ct_inside_fraction;
     return j;
 }
 
@@ -456,7 +496,27 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
         fs::remove(p, ec);
 
     report(progress, MessageKind::stage, "study " + study.name + ": deck");
-    const std::string deck = study_deck(study, regions, subject, r.frame);
+    std::vector<io::FeMaterial> materials;
+    if (study.ct_material) {
+        if (options.ct.empty())
+            throw InvalidInput("study " + study.name + " takes the bone material from each subject's CT: give the CT "
+                               "(--ct, or the manifest's ct column)");
+        report(progress, MessageKind::stage, "study " + study.name + ": material from " + options.ct.string());
+        const io::ScalarImage ct = io::read_image(options.ct);
+        BoneMaterialResult bm;
+        try {
+            bm = assign_bone_material(subject, ct, *study.ct_material);
+        } catch (const InvalidInput& e) {
+            throw InvalidInput(options.ct.string() + ": " + e.what());
+        }
+        materials = bm.materials;
+        r.materials = static_cast<int>(materials.size());
+        r.ct_inside_fraction = bm.inside_fraction;
+        for (const auto& b : bm.bins)
+            report(progress, MessageKind::info,
+                   "  material E " + real(b.youngs_modulus) + " MPa: " + std::to_string(b.elements.size()) + " elements");
+    }
+    const std::string deck = study_deck(study, regions, subject, r.frame, materials);
     io::write_atomically(outputs[0], [&](const fs::path& tmp) {
         std::ofstream out(tmp, std::ios::binary);
         out << deck;
@@ -584,8 +644,12 @@ CohortStudyResult run_cohort_study(const Study& study, const fs::path& dir, cons
     if (!plan.contains("subjects") || !plan["subjects"].is_array())
         throw InvalidInput((dir / "plan.json").string() + ": not a plan (no subjects)");
     std::vector<std::string> ids;
-    for (const json& s : plan["subjects"])
+    std::map<std::string, fs::path> ct_of;
+    for (const json& s : plan["subjects"]) {
         ids.push_back(s.at("subject").get<std::string>());
+        if (s.contains("ct") && s["ct"].is_string())
+            ct_of[ids.back()] = s["ct"].get<std::string>();
+    }
     for (const std::string& want : options.subjects)
         if (std::find(ids.begin(), ids.end(), want) == ids.end())
             throw InvalidInput("subject " + want + " is not in " + (dir / "plan.json").string());
@@ -619,7 +683,10 @@ CohortStudyResult run_cohort_study(const Study& study, const fs::path& dir, cons
         } else {
             try {
                 const HexMesh subject = io::read_hex_mesh(sdir / "mesh.vtu");
-                cs.result = solve_study(study, reference, subject, sdir / "study", options.solve);
+                SolveStudyOptions so = options.solve;
+                if (const auto it = ct_of.find(id); it != ct_of.end())
+                    so.ct = it->second;
+                cs.result = solve_study(study, reference, subject, sdir / "study", so);
                 cs.status = cs.result.converged ? "converged" : "not_converged";
                 cs.message = cs.result.message;
                 ++(cs.result.converged ? r.converged : r.not_converged);

@@ -30,15 +30,21 @@
 ///   (frame.h) and spread over the region's boundary faces by area (equally over its nodes
 ///   when it has no boundary face).
 /// - `element_type`: c3d8 | c3d8r | c3d8i (default) | c3d20 | c3d20r.
-/// - `material`: one homogeneous linear-elastic material (MPa; `density` t/mm^3 optional).
+/// - `material`: one homogeneous linear-elastic material (MPa; `density` t/mm^3 optional), or
+///   `{"ct": {"calibration": [a, b], "power": [c, d], "bins": 10, "poisson_ratio": 0.3,
+///   "min_youngs_modulus": 1}}`: each subject's bone material from its CT (its manifest's `ct`
+///   column, or `--ct`), integrated over each element (algorithms/material/bone_material.h:
+///   rho = a + b HU g/cm^3, E = c rho^d MPa; defaults there), binned into materials.
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "hexmap/algorithms/material/bone_material.h"
 #include "hexmap/algorithms/study/frame.h"
 #include "hexmap/algorithms/study/regions.h"
 #include "hexmap/core/blocks.h"
@@ -76,6 +82,9 @@ struct Study {
     double youngs_modulus = 17000; ///< MPa
     double poisson_ratio = 0.3;
     double density = 0;            ///< t/mm^3; 0: not written
+    /// Material from each subject's CT instead of the homogeneous one (the calibration, power
+    /// law, bins), when set.
+    std::optional<BoneMaterialOptions> ct_material;
     std::vector<StudyRegion> regions;
     std::vector<StudyBoundary> boundary;
     std::vector<StudyLoad> loads;
@@ -108,11 +117,12 @@ std::vector<std::pair<int, Vec3>> nodal_forces(const StudyLoad& load, const io::
 
 /// A complete CalculiX input deck for the study on one subject: the mesh with the regions and the
 /// material (write_abaqus), the frame as comments, one static step with the boundary conditions,
-/// the loads, and the output requests (displacements and reactions, stresses, strain energy;
+/// the loads, and the output requests (`materials` instead of the study's homogeneous one when
+/// given, e.g. from the subject's CT) (displacements and reactions, stresses, strain energy;
 /// totals of the reactions of every boundary region and of the strain energy in the .dat file).
 /// \throw InvalidInput when the mesh does not have the reference's numbering (node count).
 std::string study_deck(const Study& study, const std::vector<io::FeRegion>& regions, const HexMesh& subject,
-                       const SubjectFrame& frame);
+                       const SubjectFrame& frame, const std::vector<io::FeMaterial>& materials = {});
 
 /// Figures of one solved study.
 struct StudyResult {
@@ -133,6 +143,8 @@ struct StudyResult {
     };
     std::vector<Region> regions;
     double seconds = 0;             ///< ccx's wall time
+    int materials = 1;              ///< materials in the deck (bins of the CT material)
+    double ct_inside_fraction = 1;  ///< share of integration points inside the CT (CT material)
 };
 
 /// JSON of a StudyResult (as written to study/results.json).
@@ -144,6 +156,7 @@ struct SolveStudyOptions {
     int threads = 1;     ///< OMP_NUM_THREADS of ccx
     double timeout = 0;  ///< seconds; 0: none
     bool force = false;  ///< replace an earlier study folder
+    fs::path ct;         ///< the subject's CT, for a study with CT material (Study::ct_material)
     /// Draws the results picture (`von_mises.png` from `results.vtu`); returns whether it was
     /// drawn. Supplied by the caller, so that rendering stays out of the library; empty: none.
     std::function<bool(const fs::path& results_vtu, const fs::path& png)> picture;

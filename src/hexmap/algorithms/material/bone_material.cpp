@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "hexmap/core/errors.h"
+#include "hexmap/core/tolerances.h"
 #include "hexmap/core/hex.h"
 
 namespace hexmap {
@@ -165,7 +166,7 @@ BoneMaterialResult assign_bone_material(const HexMesh& mesh, const io::ScalarIma
     // Equal-width bins in E between the extreme element moduli.
     const auto [lo_it, hi_it] = std::minmax_element(r.youngs_modulus.begin(), r.youngs_modulus.end());
     const double lo = *lo_it, hi = *hi_it;
-    const double width = (hi - lo) / o.bins;
+    const double width = hi - lo > tolerance::negligible_modulus_spread * hi ? (hi - lo) / o.bins : 0.0;
     std::vector<MaterialBin> bins(static_cast<std::size_t>(o.bins));
     std::vector<int> raw_bin(ne, 0);
     for (std::size_t e = 0; e < ne; ++e) {
