@@ -101,5 +101,22 @@ case ${rc:-0} in
   77) ts "workflow check skipped (see above)"; exit 0 ;;
   *) die "workflow check (logs in $W/cohort, Slurm's in $W/log)" ;;
 esac
+# ---- an FE study on two femurs (a left one mirrored), by batch --study, locally and on Slurm ------
+if [ $# -eq 1 ] && command -v ccx >/dev/null && [ -f ../shared/data/anatomy/femur/staple_TLEM2_MRI_femur_r.stl ]; then
+  ts "study check start"
+  F=$(cd ../shared/data/anatomy/femur && pwd)
+  mkdir -p "$W/study-input"
+  printf 'subject,surface,side\nicl_r,%s,right\nmc22_l,%s,left\n' "$F/staple_ICL_MRI_femur_r.stl" \
+    "$F/staple_MC22_femur_l.stl" > "$W/study-input/femurs.csv"
+  "$HEXMAP" -q blocks "$F/staple_TLEM2_MRI_femur_r.stl" --kind voxel --block-size 8 -o "$W/study-input/tlem2.vtk" \
+    || die "the femur template for the study check"
+  tests/snakemake_test.py --hexmap "$HEXMAP" --work "$W/study" --manifest "$W/study-input/femurs.csv" \
+    --template "$W/study-input/tlem2.vtk" --template-surface "$F/staple_TLEM2_MRI_femur_r.stl" --template-side right \
+    --run-options=--no-figures --study examples/studies/femur_head_load.json --slurm \
+    --slurm-args "--default-resources slurm_partition=debug --set-resources subject:mem_mb=1000 subject:runtime=10 \
+population:mem_mb=1000 population:runtime=10 study:mem_mb=1500 study:runtime=10 study_reference:mem_mb=1000 \
+study_reference:runtime=10 --max-status-checks-per-second 1" \
+    || die "study check (logs in $W/study, Slurm's in $W/log)"
+fi
 grep -c 'sched: Allocate' "$W/log/slurmctld.log" | xargs -I{} echo "slurmctld allocations: {}"
 ts "ALL OK"

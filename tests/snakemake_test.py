@@ -158,6 +158,28 @@ def compare(reference, other, subjects, meshed, failing):
     return compared
 
 
+def compare_studies(reference, other, meshed):
+    """Every meshed subject's study converged in both, its reactions balance its loads, and both give the
+    same figures (the same mesh and deck, solved by the same ccx); returns how many were compared."""
+    for s in sorted(meshed):
+        got = []
+        for d in (reference, other):
+            p = d / "subjects" / s / "study" / "results.json"
+            if not p.exists():
+                raise Failure(f"{p}: missing")
+            r = json.loads(p.read_text())
+            if not r.get("converged") or not r.get("balance", 1) <= 1e-3:
+                raise Failure(f"{p}: not converged or not balanced: {r.get('message', '')} balance {r.get('balance')}")
+            got.append((r["max_displacement_mm"], r["von_mises_MPa"]["p95"]))
+        (ua, va), (ub, vb) = got
+        if abs(ua - ub) > 1e-9 * max(abs(ua), 1) or abs(va - vb) > 1e-9 * max(abs(va), 1):
+            raise Failure(f"{s}: the study gives {got[0]} in {reference}, {got[1]} in {other}")
+        code = other / "subjects" / s / "study_exit_code"
+        if code.exists() and code.read_text().strip() != "0":
+            raise Failure(f"{code}: {code.read_text().strip()}, expected 0")
+    return len(meshed)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--hexmap", required=True, help="the hexmap binary")
@@ -169,7 +191,8 @@ def main():
     ap.add_argument("--slurm", action="store_true", help="also run the workflow with snakemake --slurm")
     ap.add_argument("--slurm-args", default="--default-resources slurm_partition=debug "
                     "--set-resources subject:mem_mb=1000 subject:runtime=10 population:mem_mb=1000 "
-                    "population:runtime=10 --max-status-checks-per-second 1",
+                    "population:runtime=10 study:mem_mb=1000 study:runtime=10 study_reference:mem_mb=1000 "
+                    "study_reference:runtime=10 --max-status-checks-per-second 1",
                     help="extra arguments of snakemake --slurm")
     ap.add_argument("--timeout", type=int, default=900, help="seconds each stage may take")
     ap.add_argument("--manifest", help="a cohort of one's own instead of --cohort (with --template, "
@@ -178,6 +201,8 @@ def main():
     ap.add_argument("--template-surface", help="with --manifest")
     ap.add_argument("--template-side", default="right", help="with --manifest")
     ap.add_argument("-j", "--jobs", type=int, default=2, help="jobs at once (batch, local snakemake)")
+    ap.add_argument("--study", help="an FE study (hexmap study) solved on every meshed subject, by batch --study and "
+                    "by the workflow (config study=): each must converge with the same figures")
     a = ap.parse_args()
     global TEMPLATE, TEMPLATE_SURFACE
     if a.manifest:
@@ -215,7 +240,8 @@ def main():
         rc = run([hexmap, "batch", manifest, "--template", TEMPLATE, "--template-surface", TEMPLATE_SURFACE,
                   "-o", work / "batch", "-j", str(a.jobs), "--template-side", a.template_side,
                   "--run-options", a.run_options,
-                  *([] if population else ["--no-population"])], log, a.timeout)
+                  *([] if population else ["--no-population"]),
+                  *(["--study", str(Path(a.study).resolve())] if a.study else [])], log, a.timeout)
         say(f"hexmap batch: exit code {rc}, {time.monotonic() - t:.1f} s")
         plan = json.loads((work / "batch" / "plan.json").read_text())
         if meshed is None:
@@ -226,6 +252,8 @@ def main():
             say(f"hexmap batch: {len(meshed)} meshed, {len(failing)} failed {sorted(failing.items())}")
         # 0 all passed, 7 all valid with goals missed, 9 a subject failed.
         expected = {9} if failing else {0, 7}
+        if a.study and not failing:
+            expected |= {8}  # a study not solved: found below, subject by subject
         if rc not in expected:
             raise Failure(f"hexmap batch: exit code {rc}, expected {sorted(expected)}:\n{tail(log)}")
         subjects = sorted(meshed | set(failing))
@@ -239,6 +267,8 @@ def main():
         config = ["--config", f"manifest={manifest}", f"template={TEMPLATE}",
                   f"template_surface={TEMPLATE_SURFACE}", f"hexmap={hexmap}", f"batch_options={a.run_options}",
                   f"template_side={a.template_side}"]
+        if a.study:
+            config.append(f"study={Path(a.study).resolve()}")
         targets = [] if population else ["subjects"]
         runs = [("local", [snakemake, "-s", SNAKEFILE, "-d", work / "sm-local", "-j", str(a.jobs)])]
         if a.slurm:
@@ -259,6 +289,9 @@ def main():
                                   f"{len(subjects)}")
             n = compare(work / "batch", work / name, subjects, meshed, failing)
             files += n
+            if a.study:
+                say(f"snakemake ({name}) and hexmap batch: {compare_studies(work / 'batch', work / name, meshed)} "
+                    "studies converged, balanced, with the same figures")
             say(f"snakemake ({name}) and hexmap batch: the same exit codes, {n} mesh files byte-identical")
             if population:
                 for d in ("batch", name):

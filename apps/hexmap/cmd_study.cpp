@@ -20,7 +20,7 @@ struct StudyArgs {
     std::vector<std::string> subjects;
     int threads = 1;
     double timeout = 0;
-    bool force = false, no_population = false, no_figures = false;
+    bool force = false, no_population = false, no_figures = false, reference_only = false;
 };
 
 struct StudyFigureArgs {
@@ -92,11 +92,14 @@ int run_study(const StudyArgs& a, const Console& con)
     co.solve = so;
     co.reference_mesh = a.reference;
     co.subjects = a.subjects;
+    co.reference_only = a.reference_only;
     const workflow::CohortStudyResult r = workflow::run_cohort_study(study, a.dir, co, con.callback());
     std::printf("study %s: %zu subjects: %d converged, %d not converged, %d without a mesh, %d failed; %.1f s; "
                 "reference %s\n",
                 study.name.c_str(), r.subjects.size(), r.converged, r.not_converged, r.no_mesh, r.failed, r.seconds,
                 r.reference.string().c_str());
+    if (a.reference_only)
+        return ok;
     if (!a.no_population && a.subjects.empty()) {
         // The population table gains the study's columns: the same command batch calls.
         workflow::ProcessOptions po;
@@ -159,6 +162,8 @@ void add_study_command(CLI::App& app, const Console& con, std::vector<Command>& 
     c->add_option("--timeout", a->timeout, "seconds after which a ccx run is stopped (0: none)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    c->add_flag("--reference-only", a->reference_only,
+                "with DIR: make the reference (DIR/study/reference/) and pick the regions on it, solve nothing");
     c->add_flag("--no-population", a->no_population, "with DIR: do not write the population table again");
     c->add_flag("--no-figures", a->no_figures, "skip the results picture (von_mises.png) of each subject");
     c->add_flag("-f,--force", a->force, "replace earlier study results");

@@ -665,6 +665,8 @@ CohortStudyResult run_cohort_study(const Study& study, const fs::path& dir, cons
                    " boundary faces on the reference");
 
     for (const std::string& id : ids) {
+        if (options.reference_only)
+            break;
         if (!options.subjects.empty() &&
             std::find(options.subjects.begin(), options.subjects.end(), id) == options.subjects.end())
             continue;

@@ -178,6 +178,8 @@ struct CohortStudyOptions {
     /// its own surface (run_subject with the template's own seeds).
     fs::path reference_mesh;
     std::vector<std::string> subjects; ///< those solved; empty: every subject of the plan
+    /// Make the reference and pick the regions on it, then stop (a workflow's first job).
+    bool reference_only = false;
 };
 
 /// One subject of a cohort study.
