@@ -170,6 +170,7 @@ TEST(StudyFileTest, RefusesBadStudiesNamingTheKey)
         {"two_shapes", "/regions/TIP/box", json::parse(R"({"min":[0,0,0],"max":[1,1,1]})"), "exactly one shape"},
         {"bad_side", "/regions/BASE/end/side", json("bottom"), "side"},
         {"bad_element", "/element_type", json("c3d4"), "c3d4"},
+        {"quadratic_element", "/element_type", json("c3d20r"), "linear elements"},
         {"negative_modulus", "/material/youngs_modulus", json(-5), "youngs_modulus"},
         {"bad_direction", "/boundary/0/fix", json("xw"), "fix"},
     };

@@ -147,6 +147,9 @@ Study parse_study(const json& j, const std::string& file)
         if (!j["element_type"].is_string())
             bad(file, "element_type", "must be a string");
         s.element_type = element_type_of(j["element_type"].get<std::string>(), file);
+        if (io::is_quadratic(s.element_type))
+            bad(file, "element_type", "studies solve linear elements (c3d8, c3d8r, c3d8i) for now; c3d8i bends as "
+                                      "well as the quadratic types (`mesh` and `run` write c3d20, c3d20r)");
     }
     if (j.contains("material") && j["material"].is_object() && j["material"].contains("ct")) {
         const json& c = j["material"]["ct"];
@@ -472,9 +475,7 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
                         const SolveStudyOptions& options, const ProgressCallback& progress)
 {
     if (io::is_quadratic(study.element_type))
-        throw InvalidInput("study " + study.name +
-                           ": quadratic elements (c3d20, c3d20r) are not solved by studies yet; use c3d8i, which "
-                           "bends right with linear elements");
+        throw InvalidInput("study " + study.name + ": studies solve linear elements (c3d8, c3d8r, c3d8i) for now");
     const std::vector<io::FeRegion> picked = pick_regions(study, reference);
     const std::vector<io::FeRegion> regions = carry_regions(picked, reference, subject);
     StudyResult r;
