@@ -171,6 +171,11 @@ TEST(StudyFileTest, RefusesBadStudiesNamingTheKey)
         {"bad_side", "/regions/BASE/end/side", json("bottom"), "side"},
         {"bad_element", "/element_type", json("c3d4"), "c3d4"},
         {"quadratic_element", "/element_type", json("c3d20r"), "linear elements"},
+        {"typo_in_material", "/material/poison_ratio", json(0.45), "material.poison_ratio"},
+        {"typo_in_boundary", "/boundary/0/fixed", json("z"), "boundary[0].fixed"},
+        {"typo_in_load", "/loads/0/forse", json::array({1, 2, 3}), "loads[0].forse"},
+        {"reserved_region_name", "/regions/BONE", json::parse(R"({"sphere":{"center":[0,0,0],"radius":1}})"), "BONE"},
+        {"reserved_numbered_name", "/regions/mat_2", json::parse(R"({"sphere":{"center":[0,0,0],"radius":1}})"), "mat_2"},
         {"negative_modulus", "/material/youngs_modulus", json(-5), "youngs_modulus"},
         {"bad_direction", "/boundary/0/fix", json("xw"), "fix"},
     };
@@ -225,7 +230,7 @@ TEST(StudyDeckTest, ForcesSpreadByAreaSumToTheLoadTurnedIntoTheSubjectsFrame)
     const std::string deck = hexmap::workflow::study_deck(study, regions, subject, frame);
     for (const char* needle : {"*ELEMENT, TYPE=C3D8I", "*NSET, NSET=BASE", "*NSET, NSET=TIP", "*MATERIAL, NAME=BONE",
                                "*SOLID SECTION", "*STEP", "*STATIC", "BASE, 1, 1", "BASE, 3, 3", "*CLOAD",
-                               "*NODE PRINT, NSET=BASE, TOTALS=ONLY", "mirror image", "*END STEP"})
+                               "*NSET, NSET=STUDY_HELD", "*NODE PRINT, NSET=STUDY_HELD, TOTALS=ONLY", "mirror image", "*END STEP"})
         EXPECT_NE(deck.find(needle), std::string::npos) << needle;
 
     HexMesh other = subject;
@@ -325,6 +330,31 @@ TEST_F(StudySolveTest, CantileverBarMatchesBeamTheoryInAnyFrame)
     EXPECT_NEAR(m.von_mises_p95, r.von_mises_p95, 1e-5 * r.von_mises_p95);
     EXPECT_LT(m.balance, 1e-6);
 
+    // A region held twice (in z, then in x and y) is the same clamp: its reaction is counted once.
+    json twice = j;
+    twice["boundary"] = json::parse(R"([{"region": "BASE", "fix": "z"}, {"region": "BASE", "fix": "xy"}])");
+    const auto t = hexmap::workflow::solve_study(hexmap::workflow::parse_study(twice, "bar.json"), ref, ref, dir_ / "twice");
+    ASSERT_TRUE(t.converged) << t.message;
+    EXPECT_LT(t.balance, 1e-6);
+    EXPECT_NEAR(t.max_displacement, r.max_displacement, 1e-9 * r.max_displacement);
+
+    // A solve that does not converge (ccx stopped at once) has no figures, not zeros.
+    hexmap::workflow::SolveStudyOptions quick;
+    quick.timeout = 1e-3;
+    const auto stopped = hexmap::workflow::solve_study(study, ref, ref, dir_ / "stopped", quick);
+    EXPECT_FALSE(stopped.converged);
+    const json sj = json::parse(hexmap::test::slurp(dir_ / "stopped" / "results.json"));
+    EXPECT_FALSE(sj["converged"].get<bool>());
+    EXPECT_TRUE(sj["max_displacement_mm"].is_null());
+    EXPECT_TRUE(sj["balance"].is_null());
+    EXPECT_FALSE(fs::exists(dir_ / "stopped" / "results.vtu"));
+
+    // No CalculiX: refused before anything is written.
+    hexmap::workflow::SolveStudyOptions none;
+    none.ccx = dir_ / "no-such-ccx";
+    EXPECT_THROW(hexmap::workflow::solve_study(study, ref, ref, dir_ / "none", none), hexmap::IoError);
+    EXPECT_FALSE(fs::exists(dir_ / "none"));
+
     // Results are not replaced unless asked.
     EXPECT_THROW(hexmap::workflow::solve_study(study, ref, ref, dir_ / "same"), hexmap::IoError);
     hexmap::workflow::SolveStudyOptions again;
@@ -404,11 +434,14 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
     HexMesh solved;
     for (const fs::path& file : files) {
         const bool left = file.stem().string().size() > 2 && file.stem().string().substr(file.stem().string().size() - 2) == "_l";
-        const hexmap::TriangleSurface s =
-            left ? hexmap::transformed(load_bone(file), hexmap::mirror_transform(0)) : load_bone(file);
-        const auto run = hexmap::run_pipeline(t.blocks, &ts, s);
+        // A left femur is meshed mirrored, and its mesh mirrored back, as `run --mirror-target x`
+        // writes it: a mirror image of the template, each element's nodes in mirrored order.
+        const hexmap::TriangleSurface s = load_bone(file);
+        const auto run = hexmap::run_pipeline(t.blocks, &ts, left ? hexmap::transformed(s, hexmap::mirror_transform(0)) : s);
         ASSERT_EQ(run.failed_stage, hexmap::PipelineStage::none) << file << ": " << run.failure;
-        const HexMesh& m = run.mesh.mesh;
+        HexMesh m = run.mesh.mesh;
+        if (left)
+            hexmap::mirror_hexes(m.points, m.elements, 0);
         ASSERT_EQ(m.points.size(), reference.points.size());
         // The subject's own long axis (first principal axis of its surface), pointing to the head.
         Vec3 c = Vec3::Zero();
@@ -452,6 +485,13 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
         EXPECT_LT(off, 2.0) << file;
         EXPECT_GT((head_centroid - c).dot(axis) - lo, 0.9 * length) << file;
         EXPECT_LT(distal_top, 0.15 * length) << file;
+        // The head load, along the template's shaft towards the knee, is along this femur's shaft.
+        const auto frame = hexmap::fit_subject_frame(reference.points, m.points);
+        EXPECT_EQ(frame.mirrored, left) << file;
+        const Vec3 load = frame.direction(study.loads[0].force);
+        EXPECT_LT(load.normalized().dot(axis), -0.95) << file << ": the load is "
+                                                       << std::acos(-load.normalized().dot(axis)) * 180 / M_PI
+                                                       << " degrees off the shaft";
         solved = m;
     }
     if (hexmap::workflow::find_calculix().empty())
@@ -464,6 +504,7 @@ TEST(StudySlow, FemurRegionsSitOnEverySubjectsHeadAndDistalEnd)
     EXPECT_LT(r.balance, 1e-3);
     EXPECT_NEAR(r.applied_force.norm(), 2000, 1.0);
     EXPECT_GT(r.max_displacement, 0.0);
+    EXPECT_LT((r.applied_force - hexmap::fit_subject_frame(reference.points, solved.points).direction(study.loads[0].force)).norm(), 1e-9);
     std::printf("[ STUDY    ] femur (the last one): max displacement %.2f mm, von Mises p95 %.1f MPa, "
                 "balance %.1e, ccx %.1f s\n",
                 r.max_displacement, r.von_mises_p95, r.balance, r.seconds);

@@ -76,9 +76,17 @@ int run_study(const StudyArgs& a, const Console& con)
     if (!a.mesh.empty()) {
         if (!a.dir.empty() || a.reference.empty() || a.outdir.empty())
             throw CommandError(usage_error, "study --mesh needs --reference and -o, and no DIR");
+        if (!a.ct.empty() && !study.ct_material)
+            con(MessageKind::warning, "--ct " + a.ct.string() + " is not used: " + a.study.string() +
+                                          " has a homogeneous material (material.ct takes it from the CT)");
         const HexMesh reference = io::read_hex_mesh(a.reference);
         const HexMesh subject = io::read_hex_mesh(a.mesh);
-        const workflow::StudyResult r = workflow::solve_study(study, reference, subject, a.outdir, so, con.callback());
+        workflow::StudyResult r;
+        try {
+            r = workflow::solve_study(study, reference, subject, a.outdir, so, con.callback());
+        } catch (const InvalidInput& e) {
+            throw InvalidInput(a.mesh.string() + " (reference " + a.reference.string() + "): " + e.what());
+        }
         if (!con.quiet)
             print_result(a.mesh.string(), r);
         std::printf("results in %s\n", (a.outdir / "results.json").string().c_str());
@@ -88,6 +96,9 @@ int run_study(const StudyArgs& a, const Console& con)
         throw CommandError(usage_error, "study needs DIR (a cohort run's directory) or --mesh with --reference and -o");
     if (!a.outdir.empty())
         throw CommandError(usage_error, "study DIR writes into DIR/subjects/<id>/study/: -o is for --mesh");
+    if (!a.ct.empty())
+        throw CommandError(usage_error, "study DIR takes each subject's CT from the manifest's ct column: --ct is for "
+                                        "--mesh");
     workflow::CohortStudyOptions co;
     co.solve = so;
     co.reference_mesh = a.reference;

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <chrono>
 #include <csignal>
+#include <optional>
 #include <cstdlib>
 #include <cstring>
 #include <thread>
@@ -78,15 +79,44 @@ std::vector<char*> pointers(std::vector<std::string>& strings)
 
 /// Waits for `pid` until `deadline` (none when `limited` is false); true when it ended, with
 /// its status in `status`.
+volatile std::sig_atomic_t caught_signal = 0;
+extern "C" void on_stop_signal(int sig) { caught_signal = sig; }
+
+/// SIGINT, SIGTERM and SIGHUP caught while a child runs: the child's group is in a process group
+/// of its own, which a terminal's Ctrl-C or a scheduler's kill of this process does not reach.
+struct StopSignals {
+    struct sigaction old[3] {};
+    static constexpr int which[3] = {SIGINT, SIGTERM, SIGHUP};
+    StopSignals()
+    {
+        caught_signal = 0;
+        struct sigaction sa {};
+        sa.sa_handler = on_stop_signal;
+        sigemptyset(&sa.sa_mask);
+        sa.sa_flags = 0; // no SA_RESTART: waitpid returns EINTR
+        for (int i = 0; i < 3; ++i)
+            ::sigaction(which[i], &sa, &old[i]);
+    }
+    ~StopSignals()
+    {
+        for (int i = 0; i < 3; ++i)
+            ::sigaction(which[i], &old[i], nullptr);
+    }
+    StopSignals(const StopSignals&) = delete;
+    StopSignals& operator=(const StopSignals&) = delete;
+};
+
 bool wait_until(pid_t pid, bool limited, Clock::time_point deadline, int& status)
 {
     auto pause = std::chrono::milliseconds(1);
     while (true) {
-        const pid_t r = ::waitpid(pid, &status, limited ? WNOHANG : 0);
+        const pid_t r = ::waitpid(pid, &status, limited || caught_signal != 0 ? WNOHANG : 0);
         if (r == pid)
             return true;
         if (r < 0 && errno != EINTR)
             throw IoError(std::string("waiting for a child process: ") + std::strerror(errno));
+        if (caught_signal != 0)
+            return false;
         if (!limited)
             continue;
         if (Clock::now() >= deadline)
@@ -155,6 +185,8 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
     Fd report_write(report[1]);
 
     const Clock::time_point start = Clock::now();
+    std::optional<StopSignals> stop_signals;
+    stop_signals.emplace();
     const pid_t pid = ::fork();
     if (pid < 0)
         throw IoError(std::string("cannot start ") + argv[0] + ": " + std::strerror(errno));
@@ -198,11 +230,20 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
                                       limited ? o.timeout : 0.0));
     int status = 0;
     if (!wait_until(pid, limited, deadline, status)) {
-        r.timed_out = true;
+        r.timed_out = caught_signal == 0;
+        const int stop = caught_signal;
+        caught_signal = 0; // the waits below run to their end
         ::killpg(pid, SIGTERM);
         if (!wait_until(pid, true, Clock::now() + std::chrono::seconds(2), status)) {
             ::killpg(pid, SIGKILL);
             wait_until(pid, false, start, status);
+        }
+        if (stop != 0) {
+            // The program's group is stopped; the signal goes on to the caller's own handling
+            // (by default it ends the caller, as it would have without the child).
+            stop_signals.reset();
+            ::raise(stop);
+            r.signal = stop;
         }
     }
     r.seconds = std::chrono::duration<double>(Clock::now() - start).count();

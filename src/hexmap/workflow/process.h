@@ -2,7 +2,9 @@
 /// \file process.h
 /// \brief Running a program as a child process (POSIX fork/exec, no shell): its own working
 /// directory and extra environment, standard output and error to a log file, an optional
-/// timeout after which its whole process group is killed.
+/// timeout after which its whole process group is killed. SIGINT, SIGTERM or SIGHUP arriving
+/// while it runs stop its process group (SIGTERM, then SIGKILL 2 s later) and are then passed on
+/// to the caller's own handling (by default ending the caller): no program is left running.
 
 #include <filesystem>
 #include <string>

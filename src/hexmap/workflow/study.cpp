@@ -1,7 +1,9 @@
 #include "hexmap/workflow/study.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <initializer_list>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -53,6 +55,37 @@ const json& member(const json& j, const char* name, const std::string& file, con
     if (!j.is_object() || !j.contains(name))
         bad(file, key, std::string("needs '") + name + "'");
     return j.at(name);
+}
+
+/// Refuses a key of `j` that is not in `known` (a typo would otherwise be ignored silently).
+void only_keys(const json& j, std::initializer_list<const char*> known, const std::string& file, const std::string& key)
+{
+    if (!j.is_object())
+        bad(file, key, "must be an object");
+    for (const auto& [k, v] : j.items()) {
+        (void)v;
+        if (std::none_of(known.begin(), known.end(), [&](const char* n) { return k == n; })) {
+            std::string list;
+            for (const char* n : known)
+                list += (list.empty() ? "" : ", ") + std::string(n);
+            bad(file, key + "." + k, "is not a key here (" + list + ")");
+        }
+    }
+}
+
+/// Names the deck uses itself: ALL, SURFACE, OUTER, BLOCK_<n> (the mesh's sets), BONE and MAT_<n>
+/// (materials), STUDY_HELD (every held node, whose reaction is printed).
+bool reserved_name(const std::string& name)
+{
+    std::string up = name;
+    std::transform(up.begin(), up.end(), up.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+    auto numbered = [&](const std::string& prefix) {
+        return up.size() > prefix.size() && up.compare(0, prefix.size(), prefix) == 0 &&
+               std::all_of(up.begin() + static_cast<std::ptrdiff_t>(prefix.size()), up.end(),
+                           [](unsigned char c) { return std::isdigit(c) != 0; });
+    };
+    return up == "ALL" || up == "SURFACE" || up == "OUTER" || up == "BONE" || up == "STUDY_HELD" ||
+           numbered("BLOCK_") || numbered("MAT_");
 }
 
 io::FeElementType element_type_of(const std::string& s, const std::string& file)
@@ -152,6 +185,7 @@ Study parse_study(const json& j, const std::string& file)
                                       "well as the quadratic types (`mesh` and `run` write c3d20, c3d20r)");
     }
     if (j.contains("material") && j["material"].is_object() && j["material"].contains("ct")) {
+        only_keys(j["material"], {"ct"}, file, "material");
         const json& c = j["material"]["ct"];
         if (!c.is_object())
             bad(file, "material.ct", "must be an object (calibration, power, bins, poisson_ratio, min_youngs_modulus)");
@@ -190,6 +224,7 @@ Study parse_study(const json& j, const std::string& file)
         s.ct_material = bo;
     } else if (j.contains("material")) {
         const json& m = j["material"];
+        only_keys(m, {"youngs_modulus", "poisson_ratio", "density", "ct"}, file, "material");
         s.youngs_modulus = number(member(m, "youngs_modulus", file, "material"), file, "material.youngs_modulus");
         if (m.contains("poisson_ratio"))
             s.poisson_ratio = number(m["poisson_ratio"], file, "material.poisson_ratio");
@@ -211,6 +246,9 @@ Study parse_study(const json& j, const std::string& file)
             bad(file, key, "must be an object");
         StudyRegion sr;
         sr.name = name;
+        if (reserved_name(name))
+            bad(file, key, "'" + name + "' is a name the deck uses itself (ALL, SURFACE, OUTER, BLOCK_n, BONE, MAT_n, "
+                           "STUDY_HELD): choose another");
         sr.shape = shape_of(r, file, key);
         if (r.contains("nodes")) {
             if (r["nodes"] != "all" && r["nodes"] != "surface")
@@ -234,6 +272,7 @@ Study parse_study(const json& j, const std::string& file)
     for (std::size_t i = 0; i < boundary.size(); ++i) {
         const std::string key = "boundary[" + std::to_string(i) + "]";
         const json& b = boundary[i];
+        only_keys(b, {"region", "fix"}, file, key);
         StudyBoundary sb;
         const json& region = member(b, "region", file, key);
         if (!region.is_string())
@@ -259,6 +298,7 @@ Study parse_study(const json& j, const std::string& file)
         for (std::size_t i = 0; i < loads.size(); ++i) {
             const std::string key = "loads[" + std::to_string(i) + "]";
             StudyLoad sl;
+            only_keys(loads[i], {"region", "force"}, file, key);
             const json& region = member(loads[i], "region", file, key);
             if (!region.is_string())
                 bad(file, key + ".region", "must be a string");
@@ -407,6 +447,30 @@ std::string study_deck(const Study& study, const std::vector<io::FeRegion>& regi
     out += "** t: " + real(frame.translation.x()) + ", " + real(frame.translation.y()) + ", " +
            real(frame.translation.z()) + " mm\n";
 
+    // Every held node once, in one set whose reaction is printed: regions held twice, or that
+    // overlap, would otherwise have their reactions counted twice.
+    std::vector<char> held(subject.points.size(), 0);
+    for (const StudyBoundary& b : study.boundary) {
+        const auto region = std::find_if(regions.begin(), regions.end(), [&](const io::FeRegion& r) { return r.name == b.region; });
+        if (region == regions.end())
+            throw InvalidInput("study " + study.name + ": boundary condition on region '" + b.region + "', which is not picked");
+        for (int n : region->nodes)
+            held[static_cast<std::size_t>(n)] = 1;
+    }
+    out += "*NSET, NSET=STUDY_HELD\n";
+    {
+        int on_line = 0;
+        for (std::size_t n = 0; n < held.size(); ++n)
+            if (held[n] != 0) {
+                out += (on_line > 0 ? ", " : "") + std::to_string(n + 1);
+                if (++on_line == 16) {
+                    out += "\n";
+                    on_line = 0;
+                }
+            }
+        if (on_line > 0)
+            out += "\n";
+    }
     out += "*STEP\n*STATIC\n*BOUNDARY\n";
     for (const StudyBoundary& b : study.boundary)
         for (int k = 0; k < 3; ++k)
@@ -428,8 +492,7 @@ std::string study_deck(const Study& study, const std::vector<io::FeRegion>& regi
         any_load = true;
     }
     (void)any_load;
-    for (const StudyBoundary& b : study.boundary)
-        out += "*NODE PRINT, NSET=" + b.region + ", TOTALS=ONLY\nRF\n";
+    out += "*NODE PRINT, NSET=STUDY_HELD, TOTALS=ONLY\nRF\n";
     // ELSE with TOTALS=ONLY prints the total strain energy of the set (ENER would print densities).
     out += "*EL PRINT, ELSET=ALL, TOTALS=ONLY\nELSE\n";
     out += "*NODE FILE\nU\n*EL FILE\nS\n*END STEP\n";
@@ -442,12 +505,14 @@ nlohmann::json to_json(const StudyResult& r)
     j["converged"] = r.converged;
     if (!r.message.empty())
         j["message"] = r.message;
-    j["max_displacement_mm"] = r.max_displacement;
-    j["von_mises_MPa"] = {{"p50", r.von_mises_p50}, {"p95", r.von_mises_p95}, {"max", r.von_mises_max}};
-    j["strain_energy_mJ"] = r.strain_energy;
+    // A run that did not converge has no figures: null, never a zero that reads as a result.
+    auto figure = [&](double v) { return r.converged ? json(v) : json(nullptr); };
+    j["max_displacement_mm"] = figure(r.max_displacement);
+    j["von_mises_MPa"] = {{"p50", figure(r.von_mises_p50)}, {"p95", figure(r.von_mises_p95)}, {"max", figure(r.von_mises_max)}};
+    j["strain_energy_mJ"] = figure(r.strain_energy);
     j["applied_force_N"] = {r.applied_force.x(), r.applied_force.y(), r.applied_force.z()};
-    j["reaction_N"] = {r.reaction.x(), r.reaction.y(), r.reaction.z()};
-    j["balance"] = r.balance;
+    j["reaction_N"] = r.converged ? json{r.reaction.x(), r.reaction.y(), r.reaction.z()} : json(nullptr);
+    j["balance"] = figure(r.balance);
     json f;
     f["rotation"] = json::array();
     for (int i = 0; i < 3; ++i)
@@ -463,8 +528,8 @@ nlohmann::json to_json(const StudyResult& r)
                                 {"nodes", g.nodes},
                                 {"elements", g.elements},
                                 {"faces", g.faces},
-                                {"von_mises_p95_MPa", g.von_mises_p95},
-                                {"max_displacement_mm", g.max_displacement}});
+                                {"von_mises_p95_MPa", figure(g.von_mises_p95)},
+                                {"max_displacement_mm", figure(g.max_displacement)}});
     j["ccx_seconds"] = r.seconds;
     j["materials"] = r.materials;
     j["ct_inside_fraction"] = r.ct_inside_fraction;
@@ -489,6 +554,13 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
         for (const fs::path& p : outputs)
             if (fs::exists(p))
                 throw IoError(p.string() + ": exists; use --force to replace the study's results");
+    CalculixOptions co;
+    co.executable = options.ccx;
+    co.threads = options.threads;
+    co.timeout = options.timeout;
+    if (find_calculix(co).empty())
+        throw IoError((options.ccx.empty() ? std::string("ccx") : options.ccx.string()) +
+                      ": CalculiX not found (install calculix-ccx, or give --ccx PATH or HEXMAP_CCX); nothing written");
     std::error_code ec;
     fs::create_directories(outdir, ec);
     if (ec)
@@ -526,10 +598,6 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
     });
 
     report(progress, MessageKind::stage, "study " + study.name + ": CalculiX");
-    CalculixOptions co;
-    co.executable = options.ccx;
-    co.threads = options.threads;
-    co.timeout = options.timeout;
     const CalculixRun run = run_calculix(outputs[0], co);
     r.seconds = run.seconds;
     r.converged = run.converged;
@@ -566,10 +634,12 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
             r.von_mises_max = *std::max_element(vm_of_node.begin(), vm_of_node.end());
 
             const std::vector<io::DatBlock> dat = io::read_ccx_dat(run.dat);
-            for (const StudyBoundary& b : study.boundary) {
-                const io::DatBlock* rf = io::last_dat_block(dat, "total force", b.region);
-                if (rf && !rf->rows.empty() && rf->rows.back().values.size() >= 3)
-                    r.reaction += Vec3(rf->rows.back().values[0], rf->rows.back().values[1], rf->rows.back().values[2]);
+            const io::DatBlock* rf = io::last_dat_block(dat, "total force", "STUDY_HELD");
+            if (rf && !rf->rows.empty() && rf->rows.back().values.size() >= 3)
+                r.reaction = Vec3(rf->rows.back().values[0], rf->rows.back().values[1], rf->rows.back().values[2]);
+            else {
+                r.converged = false;
+                r.message = run.dat.string() + ": no total reaction of the held nodes";
             }
             if (const io::DatBlock* en = io::last_dat_block(dat, "total internal energy", "ALL");
                 en && !en->rows.empty() && !en->rows.back().values.empty())
@@ -695,7 +765,7 @@ CohortStudyResult run_cohort_study(const Study& study, const fs::path& dir, cons
                 ++(cs.result.converged ? r.converged : r.not_converged);
             } catch (const Error& e) {
                 cs.status = "failed";
-                cs.message = e.what();
+                cs.message = (sdir / "mesh.vtu").string() + ": " + e.what();
                 ++r.failed;
             }
         }

@@ -24,12 +24,16 @@
 ///   `"nodes": "surface"` keeps only nodes on the bone's surface (default `all`). Regions are picked
 ///   on the reference mesh (the template meshed on its own bone) and the ids used as they are on
 ///   every subject.
-/// - `boundary`: a region's nodes held in the directions named (`x`, `y`, `z`; in the subject's
-///   axes: a clamp is the same in any frame).
+/// - `boundary`: a region's nodes held in the directions named (`x`, `y`, `z`). The directions
+///   are the subject's own axes (those of its scan), not turned by the frame: a full clamp
+///   (`xyz`, the default) is the same in any frame, but a roller along the template's shaft is
+///   not carried (hold the region in every direction, or in axes common to every scan).
 /// - `loads`: a total force (N) in the template's frame, turned into the subject's frame
 ///   (frame.h) and spread over the region's boundary faces by area (equally over its nodes
 ///   when it has no boundary face).
-/// - `element_type`: c3d8 | c3d8r | c3d8i (default) | c3d20 | c3d20r.
+/// - `element_type`: c3d8 | c3d8r | c3d8i (default); the quadratic types are refused.
+/// - Names the deck uses itself may not name regions: ALL, SURFACE, OUTER, BLOCK_n, BONE, MAT_n,
+///   STUDY_HELD (every held node, whose total reaction is compared with the loads).
 /// - `material`: one homogeneous linear-elastic material (MPa; `density` t/mm^3 optional), or
 ///   `{"ct": {"calibration": [a, b], "power": [c, d], "bins": 10, "poisson_ratio": 0.3,
 ///   "min_youngs_modulus": 1}}`: each subject's bone material from its CT (its manifest's `ct`
