@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "fe_test_util.h"
@@ -111,6 +112,39 @@ TEST_F(Process, OneThatOutlivesItsTimeoutIsKilledWithItsGroup)
     for (int k = 0; k < 200 && !gone(); ++k)
         ::usleep(10000);
     EXPECT_TRUE(gone()) << "the background sleep " << child << " outlived its group";
+}
+
+volatile std::sig_atomic_t seen_by_caller = 0;
+extern "C" void caller_handler(int sig) { seen_by_caller = sig; }
+
+// A Ctrl-C (SIGINT) reaching the caller while it waits stops the program's group, which a
+// terminal's signal does not reach, and then goes on to the caller's own handler.
+TEST_F(Process, AnInterruptOfTheCallerStopsTheProgramAndReachesTheCaller)
+{
+    struct sigaction mine {}, before {};
+    mine.sa_handler = caller_handler;
+    sigemptyset(&mine.sa_mask);
+    ::sigaction(SIGINT, &mine, &before);
+    seen_by_caller = 0;
+    const pid_t self = ::getpid();
+    // The interrupt comes from another process a second after the program starts.
+    const pid_t sender = ::fork();
+    if (sender == 0) {
+        ::usleep(1000000);
+        ::kill(self, SIGINT);
+        ::_exit(0);
+    }
+    wf::ProcessOptions o;
+    o.log = dir_ / "out.log";
+    const wf::ProcessResult r = wf::run_process({"sleep", "30"}, o);
+    int status = 0;
+    ::waitpid(sender, &status, 0);
+    ::sigaction(SIGINT, &before, nullptr);
+    EXPECT_FALSE(r.timed_out);
+    EXPECT_EQ(r.interrupted, SIGINT);
+    EXPECT_EQ(r.signal, SIGTERM); // what stopped the program's group
+    EXPECT_LT(r.seconds, 5.0) << "the program ran on after the interrupt";
+    EXPECT_EQ(seen_by_caller, SIGINT) << "the caller's handler did not get the interrupt";
 }
 
 TEST_F(Process, ARelativeProgramPathHoldsFromTheCallersDirectory)

@@ -242,8 +242,8 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
             // The program's group is stopped; the signal goes on to the caller's own handling
             // (by default it ends the caller, as it would have without the child).
             stop_signals.reset();
+            r.interrupted = stop;
             ::raise(stop);
-            r.signal = stop;
         }
     }
     r.seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -33,6 +33,7 @@ struct ProcessResult {
     int exit_code = -1;     ///< exit status when it exited by itself; -1 when a signal ended it
     int signal = 0;         ///< signal that ended it; 0 when it exited
     bool timed_out = false; ///< it was killed because it outlived ProcessOptions::timeout
+    int interrupted = 0;    ///< the caller's signal (SIGINT, SIGTERM, SIGHUP) that stopped it; 0: none
     double seconds = 0;     ///< wall-clock time from start to end, s
 };
 

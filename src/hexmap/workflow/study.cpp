@@ -550,10 +550,10 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
 
     const std::vector<fs::path> outputs = {outdir / "study.inp", outdir / "results.json", outdir / "results.vtu",
                                            outdir / "von_mises.png"};
-    if (!options.force)
-        for (const fs::path& p : outputs)
-            if (fs::exists(p))
-                throw IoError(p.string() + ": exists; use --force to replace the study's results");
+    // results.json is written last: without it, what the folder holds is an unfinished run
+    // (interrupted, say), replaced without asking.
+    if (!options.force && fs::exists(outputs[1]))
+        throw IoError(outputs[1].string() + ": exists; use --force to replace the study's results");
     CalculixOptions co;
     co.executable = options.ccx;
     co.threads = options.threads;

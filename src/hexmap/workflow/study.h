@@ -169,7 +169,8 @@ struct SolveStudyOptions {
 /// Solves the study on one subject: writes `outdir`/study.inp, runs ccx there, reads the results
 /// and writes `outdir`/results.json, `outdir`/results.vtu (the mesh with point data
 /// `displacement` (mm) and `von_mises` (MPa)) and, with `options.picture`, `outdir`/von_mises.png. The reference mesh gives the regions' ids and the
-/// frame. \throw IoError (files), InvalidInput (numberings differ, a region empty); a run that does
+/// frame. Results of an earlier solve (results.json) are replaced only with `force`; an
+/// unfinished one (no results.json) is replaced. \throw IoError (files), InvalidInput (numberings differ, a region empty); a run that does
 /// not converge is a result (`converged` false), not an exception.
 StudyResult solve_study(const Study& study, const HexMesh& reference, const HexMesh& subject, const fs::path& outdir,
                         const SolveStudyOptions& options = {}, const ProgressCallback& progress = {});
