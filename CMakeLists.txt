@@ -37,6 +37,7 @@ add_library(hexmap
   src/hexmap/io/ply.cpp
   src/hexmap/io/vtk_legacy.cpp
   src/hexmap/io/vtk_xml.cpp
+  src/hexmap/io/vtk_messages.cpp
   src/hexmap/io/fe_export.cpp
   src/hexmap/io/abaqus.cpp
   src/hexmap/io/febio.cpp

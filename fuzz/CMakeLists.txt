@@ -18,6 +18,7 @@ add_library(hexmap_io_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/ply.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/vtk_legacy.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/vtk_xml.cpp
+  ${PROJECT_SOURCE_DIR}/src/hexmap/io/vtk_messages.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/fe_import.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_abaqus.cpp
   ${PROJECT_SOURCE_DIR}/src/hexmap/io/read_febio.cpp

@@ -3,27 +3,25 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <mutex>
 #include <string>
 
 #include <vtkCommand.h>
 #include <vtkDICOMImageReader.h>
 #include <vtkDataArray.h>
 #include <vtkImageData.h>
-#include <vtkLogger.h>
 #include <vtkMatrix3x3.h>
 #include <vtkMatrix4x4.h>
 #include <vtkMetaImageReader.h>
 #include <vtkNIFTIImageReader.h>
 #include <vtkNew.h>
 #include <vtkNrrdReader.h>
-#include <vtkOutputWindow.h>
 #include <vtkPointData.h>
 #include <vtkStructuredPoints.h>
 #include <vtkStructuredPointsReader.h>
 #include <vtkXMLImageDataReader.h>
 
 #include "hexmap/core/errors.h"
+#include "hexmap/io/vtk_messages.h"
 
 namespace hexmap::io {
 
@@ -33,63 +31,17 @@ namespace fs = std::filesystem;
 
 [[noreturn]] void fail(const fs::path& path, const std::string& what) { throw IoError(path.string() + ": " + what); }
 
-/// Collects the first error VTK reports while it is installed on a reader.
-class ErrorObserver : public vtkCommand {
-public:
-    static ErrorObserver* New() { return new ErrorObserver; }
-    void Execute(vtkObject*, unsigned long event, void* data) override
-    {
-        const char* msg = static_cast<const char*>(data);
-        std::string text = msg ? msg : "unknown error";
-        while (!text.empty() && (text.back() == '\n' || text.back() == ' '))
-            text.pop_back();
-        // VTK prefixes messages with "ERROR: In <source file>, line N\n<class> (<address>): ".
-        if (const auto p = text.rfind("): "); p != std::string::npos)
-            text.erase(0, p + 3);
-        if (event == vtkCommand::ErrorEvent && error.empty())
-            error = text;
-    }
-    std::string error;
-};
-
-thread_local ErrorObserver* current_observer = nullptr;
-
-/// Passes what VTK's helper objects send to the output window on to the current observer.
-class WindowForwarder : public vtkCommand {
-public:
-    static WindowForwarder* New() { return new WindowForwarder; }
-    void Execute(vtkObject* caller, unsigned long event, void* data) override
-    {
-        if (current_observer)
-            current_observer->Execute(caller, event, data);
-    }
-};
-
-/// The library never prints: VTK's output window and logger are silenced once.
-void silence_vtk()
-{
-    static std::once_flag once;
-    std::call_once(once, [] {
-        vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
-        vtkOutputWindow* w = vtkOutputWindow::GetInstance();
-        w->SetDisplayMode(vtkOutputWindow::NEVER);
-        vtkNew<WindowForwarder> forward;
-        w->AddObserver(vtkCommand::ErrorEvent, forward);
-        w->AddObserver(vtkCommand::WarningEvent, forward);
-    });
-}
-
 /// Runs `reader->Update()` with VTK's messages collected; fails with the first error.
 void update(vtkAlgorithm* reader, const fs::path& path)
 {
-    silence_vtk();
-    vtkNew<ErrorObserver> obs;
+    detail::silence_vtk();
+    vtkNew<detail::VtkMessages> obs;
     reader->AddObserver(vtkCommand::ErrorEvent, obs);
     reader->AddObserver(vtkCommand::WarningEvent, obs);
-    ErrorObserver* previous = current_observer;
-    current_observer = obs;
-    reader->Update();
-    current_observer = previous;
+    {
+        const detail::ScopedVtkMessages scope(obs);
+        reader->Update();
+    }
     if (!obs->error.empty())
         fail(path, "cannot read: " + obs->error);
 }
@@ -303,7 +255,7 @@ ScalarImage read_image(const fs::path& path)
     if (ends_with(name, ".vtk")) {
         vtkNew<vtkStructuredPointsReader> reader;
         reader->SetFileName(path.string().c_str());
-        silence_vtk();
+        detail::silence_vtk();
         if (reader->IsFileStructuredPoints() == 0)
             fail(path, "cannot read: not a legacy VTK structured points file");
         update(reader, path);

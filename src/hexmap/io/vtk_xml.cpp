@@ -1,6 +1,5 @@
 #include <cmath>
 #include <limits>
-#include <mutex>
 
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
@@ -11,9 +10,7 @@
 #include <vtkIdList.h>
 #include <vtkPointData.h>
 #include <vtkIntArray.h>
-#include <vtkLogger.h>
 #include <vtkNew.h>
-#include <vtkOutputWindow.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
@@ -24,72 +21,10 @@
 #include <vtkXMLUnstructuredGridWriter.h>
 
 #include "hexmap/io/io_detail.h"
+#include "hexmap/io/vtk_messages.h"
 
 namespace hexmap::io::detail {
 namespace {
-
-/// Collects the first error (and warning) VTK reports while it is installed.
-class ErrorObserver : public vtkCommand {
-public:
-    static ErrorObserver* New() { return new ErrorObserver; }
-    void Execute(vtkObject*, unsigned long event, void* data) override
-    {
-        const char* msg = static_cast<const char*>(data);
-        std::string text = msg ? msg : "unknown error";
-        while (!text.empty() && (text.back() == '\n' || text.back() == ' '))
-            text.pop_back();
-        // VTK prefixes messages with "ERROR: In <source file>, line N\n<class> (<address>): ".
-        if (const auto p = text.rfind("): "); p != std::string::npos)
-            text.erase(0, p + 3);
-        if (event == vtkCommand::ErrorEvent && error.empty())
-            error = text;
-        else if (event == vtkCommand::WarningEvent && warning.empty())
-            warning = text;
-    }
-    std::string error;
-    std::string warning;
-};
-
-/// The observer collecting messages of the VTK call running on this thread, if any.
-thread_local ErrorObserver* current_observer = nullptr;
-
-/// Forwards messages VTK sends to its output window (those of helper objects such as the
-/// XML parser) to the current observer.
-class WindowForwarder : public vtkCommand {
-public:
-    static WindowForwarder* New() { return new WindowForwarder; }
-    void Execute(vtkObject* caller, unsigned long event, void* data) override
-    {
-        if (current_observer)
-            current_observer->Execute(caller, event, data);
-    }
-};
-
-/// The library never prints: VTK's output window and logger are silenced once.
-void silence_vtk()
-{
-    static std::once_flag once;
-    std::call_once(once, [] {
-        vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
-        vtkOutputWindow* w = vtkOutputWindow::GetInstance();
-        w->SetDisplayMode(vtkOutputWindow::NEVER);
-        vtkNew<WindowForwarder> forward;
-        w->AddObserver(vtkCommand::ErrorEvent, forward);
-        w->AddObserver(vtkCommand::WarningEvent, forward);
-    });
-}
-
-/// Installs `obs` as the current observer for its lifetime.
-class ScopedObserver {
-public:
-    explicit ScopedObserver(ErrorObserver* obs) : previous_(current_observer) { current_observer = obs; }
-    ~ScopedObserver() { current_observer = previous_; }
-    ScopedObserver(const ScopedObserver&) = delete;
-    ScopedObserver& operator=(const ScopedObserver&) = delete;
-
-private:
-    ErrorObserver* previous_;
-};
 
 template <class Reader>
 void run_reader(Reader* reader, const std::filesystem::path& path, const std::string& name)
@@ -100,12 +35,12 @@ void run_reader(Reader* reader, const std::filesystem::path& path, const std::st
         fail(name, "cannot open: no such file");
     if (std::filesystem::is_directory(path, ec))
         fail(name, "cannot open: is a directory");
-    vtkNew<ErrorObserver> obs;
+    vtkNew<VtkMessages> obs;
     reader->AddObserver(vtkCommand::ErrorEvent, obs);
     reader->AddObserver(vtkCommand::WarningEvent, obs);
     reader->SetFileName(path.string().c_str());
     {
-        const ScopedObserver scope(obs);
+        const ScopedVtkMessages scope(obs);
         reader->Update();
     }
     if (!obs->error.empty())
@@ -303,7 +238,7 @@ void write_vtu_to(const std::filesystem::path& path, const HexGrid& grid, const 
     add_arrays(ug->GetCellData(), grid.cell_data, grid.cells.size());
     add_arrays(ug->GetPointData(), grid.point_data, grid.points.size());
     vtkNew<vtkXMLUnstructuredGridWriter> writer;
-    vtkNew<ErrorObserver> obs;
+    vtkNew<VtkMessages> obs;
     writer->AddObserver(vtkCommand::ErrorEvent, obs);
     writer->AddObserver(vtkCommand::WarningEvent, obs);
     writer->SetInputData(ug);
@@ -311,7 +246,7 @@ void write_vtu_to(const std::filesystem::path& path, const HexGrid& grid, const 
     writer->SetDataModeToBinary();
     int ok = 0;
     {
-        const ScopedObserver scope(obs);
+        const ScopedVtkMessages scope(obs);
         ok = writer->Write();
     }
     if (!obs->error.empty())
