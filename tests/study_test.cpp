@@ -178,6 +178,7 @@ TEST(StudyFileTest, RefusesBadStudiesNamingTheKey)
         {"reserved_numbered_name", "/regions/mat_2", json::parse(R"({"sphere":{"center":[0,0,0],"radius":1}})"), "mat_2"},
         {"negative_modulus", "/material/youngs_modulus", json(-5), "youngs_modulus"},
         {"bad_direction", "/boundary/0/fix", json("xw"), "fix"},
+        {"direction_twice", "/boundary/0/fix", json("xyzz"), "each once"},
     };
     for (const Case& c : cases) {
         json j = bar_study();
@@ -561,6 +562,13 @@ TEST_F(StudySolveTest, MaterialFromTheSubjectsCt)
     ASSERT_TRUE(h.converged && u.converged) << h.message << u.message;
     EXPECT_EQ(u.materials, 1);
     EXPECT_NEAR(u.max_displacement, h.max_displacement, 1e-4 * h.max_displacement);
+    // A solve asked to replace these results, whose CT cannot be read, leaves them as they were.
+    hexmap::workflow::SolveStudyOptions broken = o;
+    broken.force = true;
+    broken.ct = dir_ / "no-such-ct.mha";
+    EXPECT_THROW(hexmap::workflow::solve_study(from_ct, ref, ref, dir_ / "uniform", broken), hexmap::IoError);
+    for (const char* f : {"results.json", "results.vtu", "study.inp", "study.frd"})
+        EXPECT_TRUE(fs::exists(dir_ / "uniform" / f)) << f << " of the earlier solve is gone";
     o.ct = dir_ / "ramp.mha";
     const auto r = hexmap::workflow::solve_study(from_ct, ref, ref, dir_ / "ramp", o);
     ASSERT_TRUE(r.converged) << r.message;

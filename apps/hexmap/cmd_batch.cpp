@@ -116,11 +116,11 @@ void add_batch_command(CLI::App& app, const Console& con, std::vector<Command>& 
 {
     auto a = std::make_shared<BatchArgs>();
     CLI::App* c = app.add_subcommand(
-        "batch", "every subject of a manifest (CSV: subject,surface[,side][,mirror][,options]) with one template, "
+        "batch", "every subject of a manifest (CSV: subject,surface[,side][,mirror][,options][,ct]) with one template, "
                  "each by `hexmap run` in a process of its own, then the population's outputs; exit 0 all passed, "
                  "7 all valid but goals missed, 9 a subject failed, 8 (with --study) a study not solved");
     c->add_option("manifest", a->o.manifest, "CSV with a header: subject, surface (relative to the manifest), "
-                                             "optional side (left|right), mirror (x|y|z), options (more run options)")
+                                             "optional side (left|right), mirror (x|y|z), options (more run options), ct (a CT volume, for --study)")
         ->required();
     c->add_option("--template", a->o.template_blocks, "template building blocks (.vtk or .vtu)")->required();
     c->add_option("--template-surface", a->o.template_surface, "the bone surface the template was made on")->required();

@@ -284,8 +284,8 @@ Study parse_study(const json& j, const std::string& file)
                 bad(file, key + ".fix", "must name directions, e.g. \"xyz\"");
             sb.fix[0] = sb.fix[1] = sb.fix[2] = false;
             for (char c : b["fix"].get<std::string>()) {
-                if (c < 'x' || c > 'z')
-                    bad(file, key + ".fix", "must name directions among x, y, z");
+                if (c < 'x' || c > 'z' || sb.fix[c - 'x'])
+                    bad(file, key + ".fix", "must name directions among x, y, z, each once");
                 sb.fix[c - 'x'] = true;
             }
         }
@@ -561,13 +561,8 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
     if (find_calculix(co).empty())
         throw IoError((options.ccx.empty() ? std::string("ccx") : options.ccx.string()) +
                       ": CalculiX not found (install calculix-ccx, or give --ccx PATH or HEXMAP_CCX); nothing written");
-    std::error_code ec;
-    fs::create_directories(outdir, ec);
-    if (ec)
-        throw IoError(outdir.string() + ": cannot create: " + ec.message());
-    for (const fs::path& p : outputs)
-        fs::remove(p, ec);
-
+    // Everything that can fail before the solve (the CT, the deck) comes before the folder is
+    // touched: a study that cannot be set up leaves earlier results as they were.
     report(progress, MessageKind::stage, "study " + study.name + ": deck");
     std::vector<io::FeMaterial> materials;
     if (study.ct_material) {
@@ -590,6 +585,12 @@ StudyResult solve_study(const Study& study, const HexMesh& reference, const HexM
                    "  material E " + real(b.youngs_modulus) + " MPa: " + std::to_string(b.elements.size()) + " elements");
     }
     const std::string deck = study_deck(study, regions, subject, r.frame, materials);
+    std::error_code ec;
+    fs::create_directories(outdir, ec);
+    if (ec)
+        throw IoError(outdir.string() + ": cannot create: " + ec.message());
+    for (const fs::path& p : outputs)
+        fs::remove(p, ec);
     io::write_atomically(outputs[0], [&](const fs::path& tmp) {
         std::ofstream out(tmp, std::ios::binary);
         out << deck;
