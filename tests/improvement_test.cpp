@@ -50,7 +50,7 @@ int inverted_count(const HexMesh& m)
 }
 
 /// Options too small for one round to untangle tangled_box(777, 1.8): one sweep, no restarts,
-/// no global untangling, no linear-programming round.
+/// no global untangling, no global smoothing, no linear-programming round.
 ImproveOptions one_sweep_options()
 {
     ImproveOptions o;
@@ -58,6 +58,7 @@ ImproveOptions one_sweep_options()
     o.restarts = 0;
     o.lp_round = false;
     o.global_untangling = false;
+    o.global_smoothing = false;
     o.release_at_most = 0;
     return o;
 }
@@ -147,6 +148,38 @@ TEST(ImprovementTest, GlobalUntanglingFinishesWhatTheRoundsLeave)
     HexMesh good = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4));
     const ImproveResult g = improve_mesh(good, idx, {}, o);
     EXPECT_EQ(g.untangling_runs, 0);
+}
+
+// A valid mesh left below the goal by the per-vertex moves: global smoothing (the vertices of
+// its poorest elements minimising a barrier energy together) raises the minimum, the boundary
+// staying on the surface and the edge ratio within its limit; without it the minimum stays.
+TEST(ImprovementTest, GlobalSmoothingRaisesTheMinimumWhereTheRoundsStopped)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    const HexMesh tangled = tangled_box(777, 1.8);
+    ImproveOptions o = one_sweep_options();
+    o.global_untangling = true;
+    o.target_min_sj = 0.9;
+    HexMesh without = tangled;
+    const ImproveResult r0 = improve_mesh(without, idx, {}, o);
+    ASSERT_EQ(r0.inverted_after, 0);
+    ASSERT_LT(r0.min_sj_after, o.target_min_sj);
+    EXPECT_FALSE(r0.smoothing_kept);
+    o.global_smoothing = true;
+    HexMesh with = tangled;
+    const ImproveResult r1 = improve_mesh(with, idx, {}, o);
+    EXPECT_TRUE(r1.smoothing_kept);
+    EXPECT_EQ(inverted_count(with), 0);
+    EXPECT_DOUBLE_EQ(r1.min_sj_after, min_sj(with));
+    EXPECT_GT(r1.min_sj_after, r0.min_sj_after + 0.05) << r0.min_sj_after << " -> " << r1.min_sj_after;
+    double ratio = 1;
+    for (const Hex& h : with.elements)
+        ratio = std::max(ratio, hex_edge_ratio(hex::corners_of(with.points, h)));
+    EXPECT_LE(ratio, o.max_edge_ratio);
+    const HexTopology t = hex_topology(with.elements, static_cast<int>(with.points.size()));
+    for (int v : t.exterior_vertices)
+        EXPECT_LT(idx.closest_point(with.points[v]).distance, 1e-9);
 }
 
 // A first round that leaves many elements inverted (here: at least 1, and 0.1% of them) ends the

@@ -104,6 +104,44 @@ TEST(UntangleTest, hex_valid_mesh_is_left_alone)
     EXPECT_EQ(p, m.points);
 }
 
+// A valid mesh whose interior is scrambled a little (min SJ about 0.2, nothing inverted):
+// smoothing as a barrier (barrier_when_valid, the samples' energy to the 4th power) raises the
+// minimum and inverts nothing; the fixed boundary stays where it was.
+TEST(UntangleTest, hex_valid_but_poor_smoothed_as_a_barrier)
+{
+    HexMesh m;
+    double before = 1;
+    for (unsigned seed = 1; seed < 200; ++seed) {
+        m = scrambled(4, seed, 0.9);
+        before = 1;
+        for (const Hex& h : m.elements)
+            before = std::min(before, hex_scaled_jacobian(hex::corners_of(m.points, h)));
+        if (before > 0.02 && before < 0.25)
+            break;
+    }
+    ASSERT_GT(before, 0.02);
+    ASSERT_LT(before, 0.25);
+    std::vector<Vec3> p = m.points;
+    UntangleOptions o;
+    o.seed_below_sj = 0.5;
+    o.own_shape_above_sj = 0.55;
+    o.rings = 2;
+    o.max_outer = 1;
+    o.barrier_when_valid = true;
+    o.power = 4;
+    const HexTopology t = hex_topology(m.elements, static_cast<int>(m.points.size()));
+    std::vector<VertexRole> roles(p.size(), VertexRole::free);
+    for (int v : t.exterior_vertices)
+        roles[v] = VertexRole::fixed;
+    const UntangleResult u = untangle_hexes(p, m.elements, roles, nullptr, o);
+    EXPECT_FALSE(u.kept_input);
+    EXPECT_EQ(u.inverted_after, 0);
+    EXPECT_EQ(inverted_count(p, m.elements), 0);
+    EXPECT_GT(u.min_sj_after, before + 0.1) << before << " -> " << u.min_sj_after;
+    for (int v : t.exterior_vertices)
+        EXPECT_EQ(p[v], m.points[v]);
+}
+
 // Bad options and inputs are refused with a message, not a crash.
 TEST(UntangleTest, BadInputIsRefused)
 {
@@ -114,6 +152,15 @@ TEST(UntangleTest, BadInputIsRefused)
     EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
     o = {};
     o.theta = 1.5;
+    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
+    o = {};
+    o.power = 0.5;
+    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
+    o = {};
+    o.seed_above_edge_ratio = 0.5;
+    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
+    o = {};
+    o.own_shape_max_edge_ratio = 0;
     EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
     std::vector<VertexRole> roles(p.size(), VertexRole::on_surface);
     EXPECT_THROW(untangle_hexes(p, m.elements, roles, nullptr), InvalidInput);

@@ -536,6 +536,7 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
                           {"gap_moves", r.improvement.gap_moves},
                           {"collapse_relief_moves", r.improvement.collapse_relief_moves},
                           {"gave_up_after_first_round", r.improvement.gave_up},
+                          {"global_smoothing_kept", r.improvement.smoothing_kept},
                           {"global_untangling",
                            {{"runs", r.improvement.untangling_runs},
                             {"kept", r.improvement.untangling_kept},

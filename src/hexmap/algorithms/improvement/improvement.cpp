@@ -536,11 +536,11 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     const std::vector<char> on = surface_nodes.empty()
                                      ? hex_topology(mesh.elements, static_cast<int>(mesh.points.size())).is_exterior
                                      : surface_nodes;
+    std::vector<std::vector<int>> incident(mesh.points.size());
+    for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
+        for (int v : mesh.elements[e])
+            incident[v].push_back(e);
     if (options.max_edge_ratio > 0) {
-        std::vector<std::vector<int>> incident(mesh.points.size());
-        for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
-            for (int v : mesh.elements[e])
-                incident[v].push_back(e);
         // Quality may not fall below the goal, nor below the input's minimum, nor below the
         // mesh's minimum where that is lower.
         double min_sj = 0;
@@ -555,6 +555,85 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             r.kept_input = false;
             report(progress, MessageKind::info,
                    "nearly collapsed elements: " + std::to_string(r.collapse_relief_moves) + " node move(s)");
+        }
+    }
+    // A valid mesh still below the goal: the vertices around its poorest elements minimise the
+    // untangler's energy together, a barrier that rises without bound as an element flattens,
+    // so the worst elements open where per-vertex moves stopped; then the optimiser polishes.
+    // Kept only if better.
+    if (!r.gave_up && options.global_smoothing && r.inverted_after == 0) {
+        const auto largest_ratio = [&] {
+            double m = 1;
+            for (const Hex& h : mesh.elements)
+                m = std::max(m, hex_edge_ratio(hex::corners_of(mesh.points, h)));
+            return m;
+        };
+        std::vector<Vec3> kept = mesh.points;
+        ImproveResult kept_r = r;
+        double best_ratio = largest_ratio();
+        std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
+        HexOptimizationOptions o;
+        o.target_quality = options.target_min_sj;
+        o.max_sweeps = options.max_sweeps;
+        UntangleOptions uo;
+        uo.own_shape_above_sj = std::min(1.0, options.target_min_sj);
+        uo.rings = 2;
+        uo.max_outer = 1;
+        uo.barrier_when_valid = true;
+        uo.power = 4;
+        if (options.max_edge_ratio > 0) {
+            uo.seed_above_edge_ratio = options.max_edge_ratio;
+            uo.own_shape_max_edge_ratio = 0.5 * options.max_edge_ratio;
+        }
+        for (int pass = 0; pass < 3; ++pass) {
+            // Within 2% of the goal (where the optimiser stops) is reached.
+            if (kept_r.min_sj_after >= 0.98 * options.target_min_sj &&
+                (options.max_edge_ratio == 0 || best_ratio <= options.max_edge_ratio))
+                break;
+            // The elements within 0.2 of the worst (and below the goal) seed the region: on a
+            // mesh with many poor elements, the region stays around the worst.
+            uo.seed_below_sj = std::min(0.95 * options.target_min_sj, kept_r.min_sj_after + 0.2);
+            const UntangleResult u = untangle_hexes(mesh.points, mesh.elements, roles, &surface, uo, progress);
+            if (u.region_elements == 0)
+                break;
+            const HexOptimizationResult polished =
+                optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
+            ImproveResult x = kept_r;
+            min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
+            if (options.max_edge_ratio > 0 && x.inverted_after == 0)
+                x.collapse_relief_moves += relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
+                                                             std::min(x.min_sj_after, options.target_min_sj), 10);
+            min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
+            x.optimization = polished;
+            x.goal_reached = x.min_sj_after >= options.target_min_sj;
+            const double ratio = largest_ratio();
+            // Kept when nothing inverts, the minimum does not fall, the largest edge ratio does
+            // not rise above its limit (or above what it was, if more), and one of them gains.
+            const bool ratio_ok = options.max_edge_ratio == 0 || ratio <= std::max(best_ratio, options.max_edge_ratio);
+            const bool gained = x.inverted_after == 0 && x.min_sj_after >= kept_r.min_sj_after && ratio_ok &&
+                                (x.min_sj_after > kept_r.min_sj_after + 1e-3 || ratio < 0.95 * best_ratio);
+            report(progress, MessageKind::info,
+                   "global smoothing: min scaled Jacobian " + std::to_string(kept_r.min_sj_after) + " -> " +
+                       std::to_string(x.min_sj_after) + ", largest edge ratio " + std::to_string(best_ratio) +
+                       " -> " + std::to_string(ratio) + (gained ? "" : "; not kept"));
+            if (!gained) {
+                mesh.points = kept;
+                break;
+            }
+            list_below_goal(mesh, options.target_min_sj, x);
+            kept = mesh.points;
+            kept_r = x;
+            best_ratio = ratio;
+            r.smoothing_kept = true;
+        }
+        mesh.points = kept;
+        if (r.smoothing_kept) {
+            r.min_sj_after = kept_r.min_sj_after;
+            r.goal_reached = kept_r.goal_reached;
+            r.collapse_relief_moves = kept_r.collapse_relief_moves;
+            r.below_goal_count = kept_r.below_goal_count;
+            r.below_goal = kept_r.below_goal;
+            r.kept_input = false;
         }
     }
     std::vector<double> slide;

@@ -66,6 +66,19 @@ struct ImproveOptions {
     /// nodes sliding on the surface), then the optimiser runs again; kept only if better (fewer
     /// inverted, then a higher minimum). Before the linear-programming round.
     bool global_untangling = true;
+    /// When no element is inverted but the minimum scaled Jacobian is below 0.98 `target_min_sj`
+    /// or the largest edge ratio above `max_edge_ratio` after the relief of nearly collapsed
+    /// elements: the vertices of the elements below 0.95 `target_min_sj` or above `max_edge_ratio` (and
+    /// two rings around) minimise together the untangler's energy as a barrier, each sample's
+    /// raised to the 4th power so that the worst weigh most (untangle_hexes with
+    /// barrier_when_valid and power 4; thin slabs are asked to become cubes); then the
+    /// optimiser and the relief run again. Up to 3 passes while they gain; a pass is kept only
+    /// if nothing inverts, the minimum does not fall and the largest edge ratio does not rise
+    /// above `max_edge_ratio` (or above what it was). Per-vertex moves stop where every move
+    /// of a vertex lowers one of its elements; moving the vertices together opens them.
+    /// Measured on 10 femurs (TLEM2 MRI r template): 9 reach min SJ 0.50 (before: 2 at 0.50,
+    /// the others 0.35-0.49).
+    bool global_smoothing = true;
     /// When at most this many elements are still inverted after global untangling, the surface
     /// nodes of those elements may leave the surface, and untangling and the optimiser run once
     /// more; kept only if better. Where a corner of an element has all four of its nodes on the
@@ -106,6 +119,7 @@ struct ImproveResult {
     int untangling_runs = 0;   ///< times global untangling ran (ImproveOptions::global_untangling)
     UntangleResult untangling; ///< what it did: before as at its first run, after as at its last
     bool untangling_kept = false; ///< its result was better and was kept
+    bool smoothing_kept = false;  ///< global smoothing (ImproveOptions::global_smoothing) was run and kept
     int released_nodes = 0;           ///< surface nodes let off the surface (ImproveOptions::release_at_most)
     double released_off_surface = 0;  ///< mm, the farthest of them from the surface at the end
         /// The first round left so many elements inverted that the rest was skipped

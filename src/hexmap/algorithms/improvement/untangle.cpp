@@ -156,7 +156,9 @@ public:
         std::vector<char> in(hexes_.size(), 0);
         std::vector<int> front;
         for (int e = 0; e < static_cast<int>(hexes_.size()); ++e)
-            if (sj[static_cast<size_t>(e)] <= o_.seed_below_sj) {
+            if (sj[static_cast<size_t>(e)] <= o_.seed_below_sj ||
+                (o_.seed_above_edge_ratio < std::numeric_limits<double>::infinity() &&
+                 hex_edge_ratio(hex::corners_of(points_, hexes_[static_cast<size_t>(e)])) > o_.seed_above_edge_ratio)) {
                 in[static_cast<size_t>(e)] = 1;
                 front.push_back(e);
             }
@@ -202,13 +204,18 @@ public:
         // is asked to become a cube of its mean edge, at least half the region's
         // median, so that a collapsed element opens up to the size of its neighbours. Lengths
         // are in units of the region's median element size, which makes the problem scale-free.
-        std::vector<double> mean_edge;
+        std::vector<double> mean_edge, ratio;
         for (int e : elements_) {
             const hex::Corners c = hex::corners_of(points_, hexes_[static_cast<size_t>(e)]);
-            double sum = 0;
-            for (const auto& ed : hex::edges)
-                sum += (c[ed[1]] - c[ed[0]]).norm();
+            double sum = 0, shortest = std::numeric_limits<double>::max(), longest = 0;
+            for (const auto& ed : hex::edges) {
+                const double l = (c[ed[1]] - c[ed[0]]).norm();
+                sum += l;
+                shortest = std::min(shortest, l);
+                longest = std::max(longest, l);
+            }
             mean_edge.push_back(sum / 12.0);
+            ratio.push_back(shortest > 0 ? longest / shortest : std::numeric_limits<double>::max());
         }
         std::vector<double> sorted = mean_edge;
         std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
@@ -221,7 +228,7 @@ public:
             const hex::Corners c = hex::corners_of(points_, hexes_[static_cast<size_t>(e)]);
             for (size_t q = 0; q < w.size(); ++q) {
                 Mat3 ref = size * Mat3::Identity();
-                if (sj[static_cast<size_t>(e)] >= o_.own_shape_above_sj) {
+                if (sj[static_cast<size_t>(e)] >= o_.own_shape_above_sj && ratio[k] <= o_.own_shape_max_edge_ratio) {
                     ref.setZero();
                     for (int i = 0; i < 8; ++i)
                         ref += (c[i] / unit_) * cube[q][i].transpose();
@@ -245,7 +252,12 @@ public:
         // A mesh folded far (normalised det -1 and below) starts from the paper's eps = 1, where
         // the energy is smooth; a mesh nearly valid (a few samples just below zero) from an eps
         // near its worst det, since a large eps would let valid samples fold on the way.
-        double eps = std::clamp(2 * std::abs(min_det()), 0.01, 1.0);
+        const double d0 = min_det();
+        double eps = std::clamp(2 * std::abs(d0), 0.01, 1.0);
+        // A valid region being smoothed: eps well below its worst det makes the energy a
+        // barrier at once, so no sample folds on the way.
+        if (o_.barrier_when_valid && d0 > 0)
+            eps = 0.01 * d0;
         int outer = 0;
         Eigen::VectorXd x = Eigen::VectorXd::Zero(dofs_);
         Eigen::VectorXd g(dofs_);
@@ -326,10 +338,19 @@ private:
                 const double c3 = chi_derivative(d, eps);
                 const double f = j.squaredNorm() / c2;
                 const double gv = (1 + d * d) / c1;
-                total += (1 - theta) * f + theta * gv;
+                const double es = (1 - theta) * f + theta * gv;
                 const Mat3 cof = cofactor(j);
-                const Mat3 de = (1 - theta) * (2.0 / c2 * j - (2.0 * f * c3 / (3.0 * c1)) * cof) +
-                                theta * ((2 * d - gv * c3) / c1) * cof;
+                Mat3 de = (1 - theta) * (2.0 / c2 * j - (2.0 * f * c3 / (3.0 * c1)) * cof) +
+                          theta * ((2 * d - gv * c3) / c1) * cof;
+                if (o_.power != 1) {
+                    // (es / 2.5)^p: 2.5 is about a cube's, so the worst samples weigh most.
+                    const double t = es / 2.5;
+                    const double tp = std::pow(t, o_.power - 1);
+                    total += 2.5 * tp * t;
+                    de *= o_.power * tp;
+                } else {
+                    total += es;
+                }
                 for (int i = 0; i < 8; ++i)
                     gp[i] += de * w[i];
             }
@@ -448,6 +469,10 @@ UntangleResult untangle_hexes(std::vector<Vec3>& points, const std::vector<Hex>&
                            std::to_string(options.own_shape_above_sj));
     if (!(options.surface_weight > 0))
         throw InvalidInput("untangling: surface_weight must be > 0, got " + std::to_string(options.surface_weight));
+    if (!(options.power >= 1) || !std::isfinite(options.power))
+        throw InvalidInput("untangling: power must be >= 1, got " + std::to_string(options.power));
+    if (!(options.seed_above_edge_ratio >= 1) || !(options.own_shape_max_edge_ratio >= 1))
+        throw InvalidInput("untangling: seed_above_edge_ratio and own_shape_max_edge_ratio must be >= 1");
     if (options.max_outer < 1 || options.max_inner < 1)
         throw InvalidInput("untangling: max_outer and max_inner must be >= 1");
     if (!roles.empty() && roles.size() != points.size())
@@ -482,6 +507,9 @@ UntangleResult untangle_hexes(std::vector<Vec3>& points, const std::vector<Hex>&
     quality_of(points, hexes, sj, r.inverted_after, r.min_sj_after);
     if (r.inverted_after > r.inverted_before ||
         (r.inverted_after == r.inverted_before && r.min_sj_after < r.min_sj_before)) {
+        report(progress, MessageKind::info,
+               "untangling: not kept (" + std::to_string(r.inverted_after) + " inverted, min scaled Jacobian " +
+                   std::to_string(r.min_sj_after) + ")");
         points = input;
         r.inverted_after = r.inverted_before;
         r.min_sj_after = r.min_sj_before;

@@ -15,7 +15,9 @@
 /// with J the Jacobian of a sample relative to a cube of the element's size, and eps lowered
 /// from one minimisation (L-BFGS) to the next as det J of the worst sample allows, so that
 /// the energy becomes a barrier against inversion. It stops once every sample is positive:
-/// raising the minimum further is the quality optimiser's work. The samples of
+/// raising the minimum further is the quality optimiser's work. On a valid region
+/// (`barrier_when_valid`, with a `power` above 1) one minimisation smooths it instead: the
+/// energy is then a barrier from the start and weighs the worst samples most. The samples of
 /// a hex are Verdict's nine Jacobian points (its 8 corner tetrahedra and its centre), so a hex
 /// whose samples are all positive has a positive scaled Jacobian.
 ///
@@ -23,6 +25,7 @@
 /// are put back on it (closest point) after each minimisation; fixed vertices and every vertex outside the region stay
 /// where they are.
 
+#include <limits>
 #include <vector>
 
 #include "hexmap/algorithms/improvement/hex_optimization.h"
@@ -36,6 +39,8 @@ namespace hexmap {
 struct UntangleOptions {
     /// Elements whose scaled Jacobian is at most this seed the region that moves, [0, 1).
     double seed_below_sj = 0.0;
+    /// Elements whose edge ratio (longest over shortest edge) is above this seed it too, >= 1.
+    double seed_above_edge_ratio = std::numeric_limits<double>::infinity();
     /// Layers of elements around the seeds (sharing a vertex) added to the region, >= 1. The
     /// vertices of the region that no element outside it uses are the ones that move.
     int rings = 3;
@@ -43,12 +48,22 @@ struct UntangleOptions {
     /// as far as their neighbours need); the others are asked to become cubes of their mean
     /// edge (at least half the region's median). (seed_below_sj, 1].
     double own_shape_above_sj = 0.3;
+    /// An element whose edge ratio (longest over shortest edge) is above this is asked to become
+    /// a cube even when its scaled Jacobian is good (a thin slab), >= 1.
+    double own_shape_max_edge_ratio = std::numeric_limits<double>::infinity();
     /// Weight of the volume term against the shape term, (0, 1).
     double theta = 0.5;
     /// Weight of the squared distance of a surface vertex to the surface (in units of the
     /// region's median element size) against the energy of one Jacobian sample (about 2.5 for a
     /// cube), > 0.
     double surface_weight = 1;
+    /// When every sample of the region is positive at the start (smoothing a valid mesh), eps
+    /// starts at 1% of the smallest normalised det instead of at least 0.01, so that the energy
+    /// is a barrier from the first step and no element folds on the way.
+    bool barrier_when_valid = false;
+    /// Each sample's energy e enters as 2.5 (e / 2.5)^power (2.5: about a cube's), so that with
+    /// power > 1 the worst samples weigh most, as when smoothing for the minimum. >= 1.
+    double power = 1;
     int max_outer = 20;   ///< minimisations (eps steps) at most; it stops once every sample is positive
     int max_inner = 300;  ///< L-BFGS iterations per minimisation at most
 };
