@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -147,21 +148,18 @@ TEST(UntangleTest, BadInputIsRefused)
 {
     const HexMesh m = box_mesh(2, 2.0);
     std::vector<Vec3> p = m.points;
-    UntangleOptions o;
-    o.rings = 0;
-    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
-    o = {};
-    o.theta = 1.5;
-    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
-    o = {};
-    o.power = 0.5;
-    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
-    o = {};
-    o.seed_above_edge_ratio = 0.5;
-    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
-    o = {};
-    o.own_shape_max_edge_ratio = 0;
-    EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput);
+    const std::vector<std::pair<const char*, void (*)(UntangleOptions&)>> bad_options = {
+        {"rings 0", [](UntangleOptions& o) { o.rings = 0; }},
+        {"theta 1.5", [](UntangleOptions& o) { o.theta = 1.5; }},
+        {"power 0.5", [](UntangleOptions& o) { o.power = 0.5; }},
+        {"seed_above_edge_ratio 0.5", [](UntangleOptions& o) { o.seed_above_edge_ratio = 0.5; }},
+        {"own_shape_max_edge_ratio 0", [](UntangleOptions& o) { o.own_shape_max_edge_ratio = 0; }},
+    };
+    for (const auto& [name, set] : bad_options) {
+        UntangleOptions o;
+        set(o);
+        EXPECT_THROW(untangle_hexes(p, m.elements, {}, nullptr, o), InvalidInput) << name;
+    }
     std::vector<VertexRole> roles(p.size(), VertexRole::on_surface);
     EXPECT_THROW(untangle_hexes(p, m.elements, roles, nullptr), InvalidInput);
     roles.pop_back();
