@@ -458,6 +458,9 @@ TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
                     r.quality_improved.min_scaled_jacobian, r.fidelity.surface_to_mesh.mean,
                     r.fidelity.surface_to_mesh.max);
     }
+    // Global smoothing takes ICL to the improvement's target (0.39-0.41 before it, 0.500 now);
+    // MC22 left stays at 0.36.
+    EXPECT_GE(runs[0].quality_improved.min_scaled_jacobian, 0.45);
     ASSERT_EQ(runs[0].mesh.mesh.points.size(), runs[1].mesh.mesh.points.size());
     EXPECT_EQ(runs[0].mesh.mesh.elements, runs[1].mesh.mesh.elements);
     EXPECT_EQ(runs[0].mesh.mesh.block_of, runs[1].mesh.mesh.block_of);
@@ -465,7 +468,8 @@ TEST(TemplatesSlow, FemurPopulationMeshesCorrespondNodeForNode)
 
 // Seeded at 3 mm, the same template meets the quality and fit goals of `hexmap run` on ICL:
 // valid, minimum scaled Jacobian >= 0.3, the surface within 0.1 mm of the mesh on average and
-// 99% of it within 1 mm, by area. The largest edge ratio (26.7) misses the verdict's 20.
+// 99% of it within 1 mm, by area; and, since global smoothing, the improvement's target (min
+// SJ 0.500) and the verdict's edge ratio (16.4; 26.7 before it).
 TEST(TemplatesSlow, FemurAt3mmMeetsTheFitGoals)
 {
     HEXMAP_REQUIRE_SHARED(tlem, "femur/staple_TLEM2_MRI_femur_r.stl");
@@ -480,7 +484,8 @@ TEST(TemplatesSlow, FemurAt3mmMeetsTheFitGoals)
     ASSERT_EQ(r.failed_stage, PipelineStage::none) << r.failure;
     EXPECT_EQ(r.quality_improved.sj_nonpositive.count, 0);
     EXPECT_GE(r.quality_improved.min_scaled_jacobian, 0.3);
-    EXPECT_LE(r.quality_improved.max_edge_ratio, 30.0);
+    EXPECT_GE(r.quality_improved.min_scaled_jacobian, 0.45);
+    EXPECT_LE(r.quality_improved.max_edge_ratio, 20.0);
     EXPECT_LE(r.fidelity.surface_to_mesh_by_area.mean, 0.1);
     EXPECT_LE(r.fidelity.surface_to_mesh_by_area.p99, 1.0);
     EXPECT_LE(r.fidelity.surface_to_mesh.mean, 0.1);

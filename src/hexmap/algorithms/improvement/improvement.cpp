@@ -585,17 +585,20 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             uo.seed_above_edge_ratio = options.max_edge_ratio;
             uo.own_shape_max_edge_ratio = 0.5 * options.max_edge_ratio;
         }
-        for (int pass = 0; pass < 3; ++pass) {
+        // Pass 0: the optimiser alone, with the nodes that gap closing held free to slide again
+        // (often all it takes); then up to 3 passes of the energy and the optimiser.
+        for (int pass = 0; pass < 4; ++pass) {
             // Within 2% of the goal (where the optimiser stops) is reached.
             if (kept_r.min_sj_after >= 0.98 * options.target_min_sj &&
                 (options.max_edge_ratio == 0 || best_ratio <= options.max_edge_ratio))
                 break;
             // The elements within 0.2 of the worst (and below the goal) seed the region: on a
             // mesh with many poor elements, the region stays around the worst.
-            uo.seed_below_sj = std::min(0.95 * options.target_min_sj, kept_r.min_sj_after + 0.2);
-            const UntangleResult u = untangle_hexes(mesh.points, mesh.elements, roles, &surface, uo, progress);
-            if (u.region_elements == 0)
-                break;
+            if (pass > 0) {
+                uo.seed_below_sj = std::min(0.95 * options.target_min_sj, kept_r.min_sj_after + 0.2);
+                if (untangle_hexes(mesh.points, mesh.elements, roles, &surface, uo, progress).region_elements == 0)
+                    break;
+            }
             const HexOptimizationResult polished =
                 optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
             ImproveResult x = kept_r;
@@ -613,11 +616,14 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             const bool gained = x.inverted_after == 0 && x.min_sj_after >= kept_r.min_sj_after && ratio_ok &&
                                 (x.min_sj_after > kept_r.min_sj_after + 1e-3 || ratio < 0.95 * best_ratio);
             report(progress, MessageKind::info,
-                   "global smoothing: min scaled Jacobian " + std::to_string(kept_r.min_sj_after) + " -> " +
+                   std::string(pass == 0 ? "optimiser with every surface node sliding" : "global smoothing") +
+                       ": min scaled Jacobian " + std::to_string(kept_r.min_sj_after) + " -> " +
                        std::to_string(x.min_sj_after) + ", largest edge ratio " + std::to_string(best_ratio) +
                        " -> " + std::to_string(ratio) + (gained ? "" : "; not kept"));
             if (!gained) {
                 mesh.points = kept;
+                if (pass == 0)
+                    continue;
                 break;
             }
             list_below_goal(mesh, options.target_min_sj, x);

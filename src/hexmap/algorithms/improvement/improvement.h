@@ -68,16 +68,19 @@ struct ImproveOptions {
     bool global_untangling = true;
     /// When no element is inverted but the minimum scaled Jacobian is below 0.98 `target_min_sj`
     /// or the largest edge ratio above `max_edge_ratio` after the relief of nearly collapsed
-    /// elements: the vertices of the elements below 0.95 `target_min_sj` or above `max_edge_ratio` (and
+    /// elements: first the optimiser alone once more, every surface node sliding (gap closing's
+    /// held nodes too), which is often all it takes; then, while still short, the vertices of
+    /// the elements within 0.2 of the minimum (below 0.95 `target_min_sj`) or above `max_edge_ratio` (and
     /// two rings around) minimise together the untangler's energy as a barrier, each sample's
     /// raised to the 4th power so that the worst weigh most (untangle_hexes with
     /// barrier_when_valid and power 4; thin slabs are asked to become cubes); then the
-    /// optimiser and the relief run again. Up to 3 passes while they gain; a pass is kept only
+    /// optimiser and the relief run again, up to 3 times while they gain. A pass is kept only
     /// if nothing inverts, the minimum does not fall and the largest edge ratio does not rise
     /// above `max_edge_ratio` (or above what it was). Per-vertex moves stop where every move
     /// of a vertex lowers one of its elements; moving the vertices together opens them.
-    /// Measured on 10 femurs (TLEM2 MRI r template): 9 reach min SJ 0.50 (before: 2 at 0.50,
-    /// the others 0.35-0.49).
+    /// Measured with `hexmap blocks`' default template of the TLEM2 MRI right femur on the 14
+    /// other femurs (lefts mirrored): every one reaches min SJ 0.500 (before: 3 at 0.50, the
+    /// others 0.35-0.49), in about the same time; on phalanges nothing changes.
     bool global_smoothing = true;
     /// When at most this many elements are still inverted after global untangling, the surface
     /// nodes of those elements may leave the surface, and untangling and the optimiser run once
