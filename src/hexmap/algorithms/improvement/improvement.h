@@ -79,8 +79,8 @@ struct ImproveOptions {
     /// above `max_edge_ratio` (or above what it was). Per-vertex moves stop where every move
     /// of a vertex lowers one of its elements; moving the vertices together opens them.
     /// Measured with `hexmap blocks`' default template of the TLEM2 MRI right femur on the 14
-    /// other femurs (lefts mirrored): every one reaches min SJ 0.500 (before: 3 at 0.50, the
-    /// others 0.35-0.49), in about the same time; on phalanges nothing changes.
+    /// other femurs (lefts mirrored): every one reaches min SJ 0.500 (before: 2 at 0.50, the
+    /// others 0.35-0.498), in about the same time; on phalanges nothing changes.
     bool global_smoothing = true;
     /// When at most this many elements are still inverted after global untangling, the surface
     /// nodes of those elements may leave the surface, and untangling and the optimiser run once
