@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -165,13 +166,18 @@ TEST(ImprovementTest, GlobalSmoothingRaisesTheMinimumWhereTheRoundsStopped)
     const ImproveResult r0 = improve_mesh(without, idx, {}, o);
     ASSERT_EQ(r0.inverted_after, 0);
     ASSERT_LT(r0.min_sj_after, o.target_min_sj);
-    EXPECT_FALSE(r0.smoothing_kept);
     o.global_smoothing = true;
     HexMesh with = tangled;
     const ImproveResult r1 = improve_mesh(with, idx, {}, o);
     EXPECT_TRUE(r1.smoothing_kept);
     EXPECT_EQ(inverted_count(with), 0);
     EXPECT_DOUBLE_EQ(r1.min_sj_after, min_sj(with));
+    EXPECT_EQ(r1.goal_reached, r1.min_sj_after >= o.target_min_sj);
+    const int below = static_cast<int>(std::count_if(with.elements.begin(), with.elements.end(), [&](const Hex& h) {
+        return hex_scaled_jacobian(hex::corners_of(with.points, h)) < o.target_min_sj;
+    }));
+    EXPECT_EQ(r1.below_goal_count, below);
+    EXPECT_GT(r1.optimization.sweeps, r0.optimization.sweeps);
     EXPECT_GT(r1.min_sj_after, r0.min_sj_after + 0.05) << r0.min_sj_after << " -> " << r1.min_sj_after;
     double ratio = 1;
     for (const Hex& h : with.elements)
@@ -180,6 +186,28 @@ TEST(ImprovementTest, GlobalSmoothingRaisesTheMinimumWhereTheRoundsStopped)
     const HexTopology t = hex_topology(with.elements, static_cast<int>(with.points.size()));
     for (int v : t.exterior_vertices)
         EXPECT_LT(idx.closest_point(with.points[v]).distance, 1e-9);
+}
+
+// Limits at the ends of their ranges do not make smoothing refuse its own options: a valid slab
+// of elements with edge ratio 4, a limit of 1.5 (or a target of 0) sends it to smoothing.
+TEST(ImprovementTest, GlobalSmoothingTakesEveryLimitInRange)
+{
+    const TriangleSurface slab_surface = test::box_surface(Vec3(0, 0, 0), Vec3(4, 4, 1));
+    const SurfaceIndex idx(slab_surface);
+    for (const auto& [target, ratio] : {std::pair{0.5, 1.5}, std::pair{0.0, 2.0}, std::pair{0.0, 1.0}}) {
+        HexMesh slab = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 1));
+        ImproveOptions o;
+        o.target_min_sj = target;
+        o.max_edge_ratio = ratio;
+        ImproveResult r;
+        EXPECT_NO_THROW(r = improve_mesh(slab, idx, {}, o)) << target << ", " << ratio;
+        EXPECT_EQ(r.inverted_after, 0);
+        EXPECT_GE(min_sj(slab), 0.99);
+    }
+    HexMesh slab = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 1));
+    ImproveOptions o;
+    o.target_min_sj = -0.1;
+    EXPECT_THROW(improve_mesh(slab, idx, {}, o), hexmap::InvalidInput);
 }
 
 // A first round that leaves many elements inverted (here: at least 1, and 0.1% of them) ends the
@@ -355,6 +383,7 @@ TEST(ImprovementTest, NearlyCollapsedElementsAreRelieved)
     o.target_min_sj = 0.01; // the optimiser has nothing to do
     o.restarts = 0;
     o.max_edge_ratio = 0;
+    o.global_smoothing = false; // the relief alone
     HexMesh without = squeezed;
     const ImproveResult r0 = improve_mesh(without, idx, {}, o);
     EXPECT_EQ(r0.collapse_relief_moves, 0);

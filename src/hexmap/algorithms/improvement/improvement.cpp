@@ -331,6 +331,8 @@ std::vector<VertexRole> surface_roles(const HexMesh& mesh, const std::vector<cha
 ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std::vector<char>& surface_nodes,
                            const ImproveOptions& options, const ProgressCallback& progress)
 {
+    if (!(options.target_min_sj >= 0 && options.target_min_sj < 1))
+        throw InvalidInput("improvement: target_min_sj must be in [0, 1), got " + std::to_string(options.target_min_sj));
     if (options.restarts < 0)
         throw InvalidInput("improvement: restarts must be >= 0, got " + std::to_string(options.restarts));
     if (!(options.restart_below_sj >= 0 && options.restart_below_sj < 1))
@@ -558,9 +560,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         }
     }
     // A valid mesh still below the goal: the vertices around its poorest elements minimise the
-    // untangler's energy together, a barrier that rises without bound as an element flattens,
-    // so the worst elements open where per-vertex moves stopped; then the optimiser polishes.
-    // Kept only if better.
+    // untangler's energy together, nearly a barrier (folding costs very much), so the worst
+    // elements open where per-vertex moves stopped; then the optimiser polishes. Kept only if
+    // better.
     if (!r.gave_up && options.global_smoothing && r.inverted_after == 0) {
         const auto largest_ratio = [&] {
             double m = 1;
@@ -576,14 +578,13 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         UntangleOptions uo;
-        uo.own_shape_above_sj = std::min(1.0, options.target_min_sj);
         uo.rings = 2;
         uo.max_outer = 1;
         uo.barrier_when_valid = true;
         uo.power = 4;
         if (options.max_edge_ratio > 0) {
             uo.seed_above_edge_ratio = options.max_edge_ratio;
-            uo.own_shape_max_edge_ratio = 0.5 * options.max_edge_ratio;
+            uo.own_shape_max_edge_ratio = std::max(1.0, 0.5 * options.max_edge_ratio);
         }
         // Pass 0: the optimiser alone, with the nodes that gap closing held free to slide again
         // (often all it takes); then up to 3 passes of the energy and the optimiser.
@@ -595,7 +596,8 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             // The elements within 0.2 of the worst (and below the goal) seed the region: on a
             // mesh with many poor elements, the region stays around the worst.
             if (pass > 0) {
-                uo.seed_below_sj = std::min(0.95 * options.target_min_sj, kept_r.min_sj_after + 0.2);
+                uo.seed_below_sj = std::min(0.98 * options.target_min_sj, kept_r.min_sj_after + 0.2);
+                uo.own_shape_above_sj = std::min(1.0, std::max(options.target_min_sj, uo.seed_below_sj + 0.01));
                 if (untangle_hexes(mesh.points, mesh.elements, roles, &surface, uo, progress).region_elements == 0)
                     break;
             }
@@ -609,6 +611,8 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
             x.optimization = polished;
             x.goal_reached = x.min_sj_after >= options.target_min_sj;
+            r.optimization.sweeps += polished.sweeps;
+            r.optimization.moves += polished.moves;
             const double ratio = largest_ratio();
             // Kept when nothing inverts, the minimum does not fall, the largest edge ratio does
             // not rise above its limit (or above what it was, if more), and one of them gains.
@@ -634,6 +638,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         }
         mesh.points = kept;
         if (r.smoothing_kept) {
+            r.optimization.min_quality_after = kept_r.optimization.min_quality_after;
+            r.optimization.inverted_after = kept_r.optimization.inverted_after;
+            r.optimization.target_reached = kept_r.optimization.target_reached;
             r.min_sj_after = kept_r.min_sj_after;
             r.goal_reached = kept_r.goal_reached;
             r.collapse_relief_moves = kept_r.collapse_relief_moves;

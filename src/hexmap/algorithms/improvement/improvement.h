@@ -68,13 +68,14 @@ struct ImproveOptions {
     bool global_untangling = true;
     /// When no element is inverted but the minimum scaled Jacobian is below 0.98 `target_min_sj`
     /// or the largest edge ratio above `max_edge_ratio` after the relief of nearly collapsed
-    /// elements: first the optimiser alone once more, every surface node sliding (gap closing's
-    /// held nodes too), which is often all it takes; then, while still short, the vertices of
-    /// the elements within 0.2 of the minimum (below 0.95 `target_min_sj`) or above `max_edge_ratio` (and
-    /// two rings around) minimise together the untangler's energy as a barrier, each sample's
-    /// raised to the 4th power so that the worst weigh most (untangle_hexes with
-    /// barrier_when_valid and power 4; thin slabs are asked to become cubes); then the
-    /// optimiser and the relief run again, up to 3 times while they gain. A pass is kept only
+    /// elements: first the optimiser and the relief once more, every surface node sliding (gap
+    /// closing's held nodes too, which may open a gap it closed a little), often all it takes;
+    /// then, while still short, the vertices of the elements within 0.2 of the minimum (below
+    /// 0.98 `target_min_sj`) or above `max_edge_ratio` (and two rings around) minimise together
+    /// the untangler's energy, nearly a barrier, each sample's raised to the 4th power so that
+    /// the worst weigh most (untangle_hexes with barrier_when_valid and power 4; elements below
+    /// the target and thin slabs are asked to become cubes, the others keep their shape); then
+    /// the optimiser and the relief run again, up to 3 times while they gain. A pass is kept only
     /// if nothing inverts, the minimum does not fall and the largest edge ratio does not rise
     /// above `max_edge_ratio` (or above what it was). Per-vertex moves stop where every move
     /// of a vertex lowers one of its elements; moving the vertices together opens them.

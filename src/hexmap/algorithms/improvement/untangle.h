@@ -58,8 +58,9 @@ struct UntangleOptions {
     /// cube), > 0.
     double surface_weight = 1;
     /// When every sample of the region is positive at the start (smoothing a valid mesh), eps
-    /// starts at 1% of the smallest normalised det instead of at least 0.01, so that the energy
-    /// is a barrier from the first step and no element folds on the way.
+    /// starts at 1% of the smallest normalised det instead of at least 0.01, so that folding a
+    /// sample costs very much from the first step (a result with more inverted elements is
+    /// refused all the same).
     bool barrier_when_valid = false;
     /// Each sample's energy e enters as 2.5 (e / 2.5)^power (2.5: about a cube's), so that with
     /// power > 1 the worst samples weigh most, as when smoothing for the minimum. >= 1.
@@ -81,7 +82,7 @@ struct UntangleResult {
 };
 
 /// Untangles `hexes` (in place on `points`, mm) around its elements of scaled Jacobian at most
-/// `options.seed_below_sj`. `roles` as for optimize_hexes (empty: all free); `surface` is needed
+/// `options.seed_below_sj` (and of edge ratio above `options.seed_above_edge_ratio`). `roles` as for optimize_hexes (empty: all free); `surface` is needed
 /// when a role is on_surface. The input is kept when the result would have more inverted hexes
 /// (or as many and a lower minimum). Deterministic.
 UntangleResult untangle_hexes(std::vector<Vec3>& points, const std::vector<Hex>& hexes,
