@@ -52,6 +52,15 @@ double largest_edge_ratio_around(const HexMesh& m, const std::vector<int>& eleme
     return w;
 }
 
+/// Largest edge ratio of the whole mesh (at least 1).
+double largest_edge_ratio(const HexMesh& m)
+{
+    double w = 1;
+    for (const Hex& h : m.elements)
+        w = std::max(w, hex_edge_ratio(hex::corners_of(m.points, h)));
+    return w;
+}
+
 /// One pass of gap closing (see ImproveOptions::gap_distance); returns the nodes moved.
 std::vector<int> close_gaps(HexMesh& m, const HexTopology& topo, const std::vector<int>& boundary,
                             const std::vector<std::vector<int>>& incident, const SurfaceIndex& surface, double gap,
@@ -564,15 +573,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     // elements open where per-vertex moves stopped; then the optimiser polishes. Kept only if
     // better.
     if (!r.gave_up && options.global_smoothing && r.inverted_after == 0) {
-        const auto largest_ratio = [&] {
-            double m = 1;
-            for (const Hex& h : mesh.elements)
-                m = std::max(m, hex_edge_ratio(hex::corners_of(mesh.points, h)));
-            return m;
-        };
         std::vector<Vec3> kept = mesh.points;
         ImproveResult kept_r = r;
-        double best_ratio = largest_ratio();
+        double best_ratio = largest_edge_ratio(mesh);
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         HexOptimizationOptions o;
         o.target_quality = options.target_min_sj;
@@ -613,7 +616,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             x.goal_reached = x.min_sj_after >= options.target_min_sj;
             r.optimization.sweeps += polished.sweeps;
             r.optimization.moves += polished.moves;
-            const double ratio = largest_ratio();
+            const double ratio = largest_edge_ratio(mesh);
             // Kept when nothing inverts, the minimum does not fall, the largest edge ratio does
             // not rise above its limit (or above what it was, if more), and one of them gains.
             const bool ratio_ok = options.max_edge_ratio == 0 || ratio <= std::max(best_ratio, options.max_edge_ratio);

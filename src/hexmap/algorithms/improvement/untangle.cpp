@@ -204,18 +204,13 @@ public:
         // is asked to become a cube of its mean edge, at least half the region's
         // median, so that a collapsed element opens up to the size of its neighbours. Lengths
         // are in units of the region's median element size, which makes the problem scale-free.
-        std::vector<double> mean_edge, ratio;
+        std::vector<double> mean_edge;
         for (int e : elements_) {
             const hex::Corners c = hex::corners_of(points_, hexes_[static_cast<size_t>(e)]);
-            double sum = 0, shortest = std::numeric_limits<double>::max(), longest = 0;
-            for (const auto& ed : hex::edges) {
-                const double l = (c[ed[1]] - c[ed[0]]).norm();
-                sum += l;
-                shortest = std::min(shortest, l);
-                longest = std::max(longest, l);
-            }
+            double sum = 0;
+            for (const auto& ed : hex::edges)
+                sum += (c[ed[1]] - c[ed[0]]).norm();
             mean_edge.push_back(sum / 12.0);
-            ratio.push_back(shortest > 0 ? longest / shortest : std::numeric_limits<double>::max());
         }
         std::vector<double> sorted = mean_edge;
         std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
@@ -226,9 +221,12 @@ public:
             SampleWeights w = cube;
             const double size = std::max(mean_edge[k], 0.5 * unit_) / unit_;
             const hex::Corners c = hex::corners_of(points_, hexes_[static_cast<size_t>(e)]);
+            // A thin slab (edge ratio above the limit) is asked to become a cube too.
+            const bool own_ratio_ok = o_.own_shape_max_edge_ratio == std::numeric_limits<double>::infinity() ||
+                                      hex_edge_ratio(c) <= o_.own_shape_max_edge_ratio;
             for (size_t q = 0; q < w.size(); ++q) {
                 Mat3 ref = size * Mat3::Identity();
-                if (sj[static_cast<size_t>(e)] >= o_.own_shape_above_sj && ratio[k] <= o_.own_shape_max_edge_ratio) {
+                if (sj[static_cast<size_t>(e)] >= o_.own_shape_above_sj && own_ratio_ok) {
                     ref.setZero();
                     for (int i = 0; i < 8; ++i)
                         ref += (c[i] / unit_) * cube[q][i].transpose();
@@ -254,8 +252,8 @@ public:
         // near its worst det, since a large eps would let valid samples fold on the way.
         const double d0 = min_det();
         double eps = std::clamp(2 * std::abs(d0), 0.01, 1.0);
-        // A valid region being smoothed: eps well below its worst det makes the energy a
-        // barrier at once, so no sample folds on the way.
+        // A valid region being smoothed: eps well below its worst det makes folding a sample
+        // very costly from the first step.
         if (o_.barrier_when_valid && d0 > 0)
             eps = 0.01 * d0;
         int outer = 0;

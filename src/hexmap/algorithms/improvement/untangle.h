@@ -17,7 +17,7 @@
 /// the energy becomes a barrier against inversion. It stops once every sample is positive:
 /// raising the minimum further is the quality optimiser's work. On a valid region
 /// (`barrier_when_valid`, with a `power` above 1) one minimisation smooths it instead: the
-/// energy is then a barrier from the start and weighs the worst samples most. The samples of
+/// energy then makes folding very costly from the start and weighs the worst samples most. The samples of
 /// a hex are Verdict's nine Jacobian points (its 8 corner tetrahedra and its centre), so a hex
 /// whose samples are all positive has a positive scaled Jacobian.
 ///
@@ -82,8 +82,8 @@ struct UntangleResult {
 };
 
 /// Untangles `hexes` (in place on `points`, mm) around its elements of scaled Jacobian at most
-/// `options.seed_below_sj` (and of edge ratio above `options.seed_above_edge_ratio`). `roles` as for optimize_hexes (empty: all free); `surface` is needed
-/// when a role is on_surface. The input is kept when the result would have more inverted hexes
+/// `options.seed_below_sj` (and of edge ratio above `options.seed_above_edge_ratio`). `roles`
+/// as for optimize_hexes (empty: all free); `surface` is needed when a role is on_surface. The input is kept when the result would have more inverted hexes
 /// (or as many and a lower minimum). Deterministic.
 UntangleResult untangle_hexes(std::vector<Vec3>& points, const std::vector<Hex>& hexes,
                               const std::vector<VertexRole>& roles, const SurfaceIndex* surface,
