@@ -492,7 +492,9 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
     io::write_stl(torus, test::make_torus(30, 10, 64, 32));
     io::write_stl(ball, test::make_ellipsoid(40, 40, 40));
-    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 8 -o " + templ.string());
+    // 6 mm cubes without the pillow layer: with it, or with other sizes, the cubes reach the
+    // ball well enough for untangling to open them, and the failure below moves to improvement.
+    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 6 --no-pillow -o " + templ.string());
     ASSERT_EQ(r.code, 0) << r.err;
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
                ball.string() + " -o " + out.string() + " --no-figures --keep-failed");
@@ -536,10 +538,11 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
                ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100 --no-morph");
     ASSERT_EQ(r.code, 6) << r.err;
     std::ifstream(out / "run-failed.json") >> failed;
-    // Whether the mapping or the improvement fails here depends on the registration's start;
-    // either way what is reported lies where the ball is.
-    const bool at_mapping = failed["failed_stage"] == "mapping";
-    const auto& listed = at_mapping ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
+    // Whether the mapping, the meshing (blocks of the pillowed structure inverted) or the
+    // improvement fails here depends on the registration's start; whichever it is, what is
+    // reported lies where the ball is.
+    const bool at_blocks = failed["failed_stage"] == "mapping" || failed["failed_stage"] == "meshing";
+    const auto& listed = at_blocks ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
     ASSERT_FALSE(listed.empty()) << failed.dump();
     for (const auto& w : listed)
         EXPECT_GT(w["centroid_mm"][0].get<double>(), 40.0);

@@ -9,6 +9,7 @@
 #include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/algorithms/quality/surface_check.h"
+#include "hexmap/algorithms/templates/block_templates.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/io.h"
 #include "test_data.h"
@@ -93,6 +94,57 @@ TEST(DisplacementTest, BoxOntoEllipsoid)
     for (int v : t.exterior_vertices)
         EXPECT_LT(idx.closest_point(b.points[v]).distance, 1e-3 * diag);
     EXPECT_LT(r.max_distance, 1e-3 * diag);
+}
+
+// A pillowed box whose exterior goes far inward (its corners by more than the layer's
+// thickness) onto a ball: spread smoothly from the outer vertices, the layer's inner vertices
+// lag behind, and the layer folds (48 blocks inverted) or collapses; refitted, the layer is as
+// thick as it was made again, and no block is inverted.
+TEST(PillowRefitTest, box_pillow_layer_folded_by_the_fit)
+{
+    const TriangleSurface ball = test::make_ellipsoid(4.2, 4.2, 4.2, 32, 64);
+    const SurfaceIndex idx(ball);
+    PillowOptions po;
+    po.thickness = 0.3;
+    const BlockStructure core = test::make_box_blocks(3, 3, 3, Vec3(-5, -5, -5), Vec3(5, 5, 5));
+    BlockStructure b = pillow_blocks(core, po);
+    FitOptions fo;
+    fo.harmonic_interior = true;
+    fo.global_untangling = false;
+    fo.repair.max_sweeps = 0; // the layer as placed, not as repaired
+    fit_blocks(b, idx, fo);
+    const auto worst_edge_ratio = [&] {
+        double worst = 0;
+        for (const Hex& h : b.blocks)
+            worst = std::max(worst, hex_edge_ratio(hex::corners_of(b.points, h)));
+        return worst;
+    };
+    const std::vector<Vec3> exterior_before = b.points;
+    ASSERT_GT(blocks_below(b.points, b.blocks, 0.0).size(), 0u) << "the fit no longer folds the layer: this test needs another case";
+
+    const PillowRefit r = refit_pillow_layer(b, static_cast<int>(core.blocks.size()), idx, po);
+    EXPECT_EQ(r.inner_vertices, 56);
+    EXPECT_GT(r.thin, 0);
+    EXPECT_EQ(r.kept, 0);
+    EXPECT_LT(r.thinnest_before, 0.0); // folded
+    EXPECT_LT(worst_edge_ratio(), 8.0);
+    EXPECT_EQ(blocks_below(b.points, b.blocks, 0.0).size(), 0u);
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    for (int v : t.exterior_vertices)
+        EXPECT_EQ(b.points[v], exterior_before[v]) << "exterior vertex " << v << " moved";
+}
+
+TEST(PillowRefitTest, BadInputIsRefused)
+{
+    const SurfaceIndex idx(test::make_ellipsoid(4.2, 4.2, 4.2));
+    const BlockStructure core = test::make_box_blocks(2, 2, 2, Vec3(-3, -3, -3), Vec3(3, 3, 3));
+    BlockStructure b = pillow_blocks(core);
+    PillowOptions thick;
+    thick.thickness = 0.5;
+    EXPECT_THROW(refit_pillow_layer(b, 8, idx, thick), InvalidInput);
+    EXPECT_THROW(refit_pillow_layer(b, -1, idx), InvalidInput);
+    EXPECT_THROW(refit_pillow_layer(b, static_cast<int>(b.blocks.size()) + 1, idx), InvalidInput);
+    EXPECT_THROW(refit_pillow_layer(b, 0, idx), InvalidInput) << "core blocks taken for pillow blocks";
 }
 
 TEST(EncloseTest, PushesFacesOutUntilTheBlocksEnclose)

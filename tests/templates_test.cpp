@@ -98,6 +98,42 @@ TEST(VoxelBlocksTest, WithoutPillowEveryCubeIsABlock)
     EXPECT_TRUE(pillow_need(r.blocks).needed());
 }
 
+// A flat ellipsoid in 3 mm cubes: the first grid's fit leaves no block inverted but four
+// nearly collapsed (edge ratio 24); meshed, they would give elements no FE solver can use. A
+// poor block makes another grid be tried, as an inverted one does.
+TEST(VoxelBlocksTest, flat_ellipsoid_first_grid_poor_but_not_inverted)
+{
+    const TriangleSurface s = test::make_ellipsoid(25, 12, 4, 32, 64);
+    VoxelOptions o;
+    o.block_size = 3;
+    o.try_shifted_grids = false;
+    const VoxelBlocksResult first = make_voxel_blocks(s, o);
+    ASSERT_EQ(first.inverted_blocks, 0);
+    ASSERT_GT(first.poor_blocks, 0) << "the first grid fits without poor blocks: this test needs another case";
+    EXPECT_GT(first.max_edge_ratio, o.poor_block_edge_ratio);
+
+    o.try_shifted_grids = true;
+    const VoxelBlocksResult r = make_voxel_blocks(s, o);
+    EXPECT_GT(r.attempts, 1);
+    EXPECT_EQ(r.poor_blocks, 0);
+    double worst_ratio = 0, worst_sj = 1;
+    for (const Hex& h : r.blocks.blocks) {
+        const hex::Corners c = hex::corners_of(r.blocks.points, h);
+        worst_ratio = std::max(worst_ratio, hex_edge_ratio(c));
+        worst_sj = std::min(worst_sj, hex_scaled_jacobian(c));
+    }
+    EXPECT_DOUBLE_EQ(r.max_edge_ratio, worst_ratio);
+    EXPECT_LE(worst_ratio, o.poor_block_edge_ratio);
+    EXPECT_GE(worst_sj, o.poor_block_sj);
+
+    // Counting only inverted blocks as failures, the first grid is kept as it was.
+    o.poor_block_sj = 0;
+    o.poor_block_edge_ratio = 1e9;
+    const VoxelBlocksResult only_inverted = make_voxel_blocks(s, o);
+    EXPECT_EQ(only_inverted.attempts, 1);
+    EXPECT_EQ(only_inverted.blocks.points, first.blocks.points);
+}
+
 TEST(VoxelBlocksTest, RejectsUnusableOptions)
 {
     VoxelOptions o;
@@ -111,6 +147,14 @@ TEST(VoxelBlocksTest, RejectsUnusableOptions)
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     o.pillow_thickness = 0.3;
     o.coverage = 0;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.coverage = 0.4;
+    o.poor_block_sj = 1;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.poor_block_sj = -0.1;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.poor_block_sj = 0.1;
+    o.poor_block_edge_ratio = 0.5;
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     EXPECT_THROW(make_voxel_blocks(TriangleSurface{}, VoxelOptions{}), InvalidInput);
 }
@@ -366,7 +410,10 @@ TriangleSurface load_bone(const std::filesystem::path& p)
 // Which cubes fill a thin process depends on where the grid lies: on this L3 vertebra at 4 mm,
 // with per-vertex repair alone, the first grid's fit leaves blocks inverted and a grid shifted
 // by half a cube does not. Global untangling of the blocks makes the first grid valid.
-TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
+// Which cubes a lamina or a process fills depends on where the grid lies: on this L3 in 4 mm
+// cubes the first grid's fit leaves poor blocks (nearly flat or nearly collapsed), and a
+// shifted grid fewer.
+TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhileBlocksArePoor)
 {
     HEXMAP_REQUIRE_SHARED(l3, "vertebra/spinetoolkit_verse561_L3.stl");
     const TriangleSurface s = load_bone(l3);
@@ -375,25 +422,26 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhenTheFitInverts)
     vo.try_shifted_grids = false;
     vo.untangle_blocks = false;
     const VoxelBlocksResult first = make_voxel_blocks(s, vo);
-    ASSERT_GT(first.inverted_blocks, 0) << "the first grid fits without inverted blocks: this test needs another case";
+    ASSERT_GT(first.poor_blocks, 0) << "the first grid fits without poor blocks: this test needs another case";
     EXPECT_EQ(first.attempts, 1);
     vo.try_shifted_grids = true;
     const VoxelBlocksResult r = make_voxel_blocks(s, vo);
-    EXPECT_EQ(r.inverted_blocks, 0);
     EXPECT_GT(r.attempts, 1);
+    EXPECT_LT(r.poor_blocks, first.poor_blocks);
+    EXPECT_EQ(r.inverted_blocks, 0);
     EXPECT_NE(r.grid_shift, Vec3::Zero());
-    EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), 0);
+    EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), r.inverted_blocks);
     vo.try_shifted_grids = false;
     vo.untangle_blocks = true;
     const VoxelBlocksResult u = make_voxel_blocks(s, vo);
     EXPECT_EQ(u.inverted_blocks, 0);
     EXPECT_EQ(u.attempts, 1);
-    EXPECT_EQ(static_cast<int>(blocks_below(u.blocks.points, u.blocks.blocks, 0.0).size()), 0);
     EXPECT_EQ(u.blocks.blocks.size(), first.blocks.blocks.size());
-    std::printf("L3 at 4 mm: %d inverted blocks on the first grid; %d grid(s) tried, shift (%.1f, %.1f, %.1f), %zu blocks, "
-                "min SJ %.3f; first grid untangled: min SJ %.3f\n",
-                first.inverted_blocks, r.attempts, r.grid_shift.x(), r.grid_shift.y(), r.grid_shift.z(),
-                r.blocks.blocks.size(), r.min_scaled_jacobian, u.min_scaled_jacobian);
+    std::printf("L3 at 4 mm: first grid %d poor blocks (%d inverted, min SJ %.3f, edge ratio %.1f); %d grid(s) tried, "
+                "shift (%.1f, %.1f, %.1f): %d poor, min SJ %.3f, edge ratio %.1f, %zu blocks\n",
+                first.poor_blocks, first.inverted_blocks, first.min_scaled_jacobian, first.max_edge_ratio, r.attempts,
+                r.grid_shift.x(), r.grid_shift.y(), r.grid_shift.z(), r.poor_blocks, r.min_scaled_jacobian,
+                r.max_edge_ratio, r.blocks.blocks.size());
 }
 
 // With the default size (the diagonal / 20, 23 mm on this femur) the blocks leave most of the

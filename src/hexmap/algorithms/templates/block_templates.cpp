@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <numbers>
 
+#include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/morph/harmonic.h"
 #include "hexmap/algorithms/registration/registration.h"
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/core/errors.h"
@@ -153,6 +156,78 @@ BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& 
         out.seeds.push_back(ns);
     }
     return out;
+}
+
+PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, const SurfaceIndex& surface,
+                               const PillowOptions& options)
+{
+    if (!(options.thickness > 0 && options.thickness < 0.5))
+        throw InvalidInput("pillow refit: thickness must be in (0, 0.5)");
+    const int np = static_cast<int>(blocks.points.size());
+    const int nb = static_cast<int>(blocks.blocks.size());
+    if (first_pillow_block < 0 || first_pillow_block > nb)
+        throw InvalidInput("pillow refit: first pillow block " + std::to_string(first_pillow_block) + " of " +
+                           std::to_string(nb) + " blocks");
+    const HexTopology topo = hex_topology(blocks.blocks, np);
+    std::vector<Vec3>& pts = blocks.points;
+    const std::vector<Vec3> normals = exterior_vertex_normals(pts, topo);
+    std::vector<double> edge_sum(np, 0.0);
+    std::vector<int> edge_count(np, 0);
+    for (const BlockFace& f : topo.exterior_faces)
+        for (int k = 0; k < 4; ++k) {
+            const int a = f.v[k], b = f.v[(k + 1) % 4];
+            const double l = (pts[a] - pts[b]).norm();
+            edge_sum[a] += l;
+            edge_sum[b] += l;
+            ++edge_count[a];
+            ++edge_count[b];
+        }
+    // The outer vertex of each inner one (the same for every pillow block around it).
+    std::vector<int> outer(np, -1);
+    for (int e = first_pillow_block; e < nb; ++e)
+        for (int k = 0; k < 4; ++k) {
+            const int in = blocks.blocks[e][k], out = blocks.blocks[e][k + 4];
+            if (topo.is_exterior[in] || !topo.is_exterior[out])
+                throw InvalidInput("pillow refit: block " + std::to_string(e) +
+                                   " is not a pillow block (inner face first, outer face on the surface)");
+            outer[in] = out;
+        }
+    PillowRefit r;
+    r.thinnest_before = std::numeric_limits<double>::infinity();
+    std::vector<Vec3> d(np, Vec3::Zero());
+    std::vector<char> fixed = topo.is_exterior;
+    for (int v = 0; v < np; ++v) {
+        if (outer[v] < 0)
+            continue;
+        const int o = outer[v];
+        ++r.inner_vertices;
+        fixed[v] = 1;
+        const double depth = options.thickness * edge_sum[o] / std::max(1, edge_count[o]);
+        if (depth <= 0)
+            continue;
+        const double now = (pts[o] - pts[v]).dot(normals[o]) / depth;
+        r.thinnest_before = std::min(r.thinnest_before, now);
+        if (now < 0.5)
+            ++r.thin;
+        bool placed = false;
+        for (double t = depth; !placed && t > depth * 0.1; t *= 0.6) {
+            const Vec3 q = pts[o] - t * normals[o];
+            if (surface.inside(q) && surface.closest_point(q).distance >= 0.5 * t) {
+                d[v] = q - pts[v];
+                placed = true;
+            }
+        }
+        if (!placed)
+            ++r.kept;
+    }
+    if (r.inner_vertices == 0)
+        r.thinnest_before = 0;
+    const WeightedNeighbours w = hex_laplacian_neighbours(pts, blocks.blocks);
+    spread_harmonically(d, w.neighbours, w.weights, fixed);
+    for (int v = 0; v < np; ++v)
+        if (!topo.is_exterior[v])
+            pts[v] += d[v];
+    return r;
 }
 
 PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle)

@@ -2,6 +2,7 @@
 /// \file block_templates.h
 /// \brief Building-block structures made automatically for a bone that has no template.
 
+#include "hexmap/algorithms/spatial.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/surface.h"
 
@@ -46,6 +47,33 @@ struct PillowOptions {
 /// smooth bone gives no element with two faces on the surface. Seeds are extended consistently.
 /// \throw InvalidInput if the options are out of range or the structure has no seeds.
 BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& options = {});
+
+/// Outcome of refit_pillow_layer.
+struct PillowRefit {
+    int inner_vertices = 0; ///< inner vertices of the layer
+    int thin = 0;           ///< of them, less than half the thickness under their outer ones before
+    int kept = 0;           ///< of them, left where they were: no room inside the bone (a wall thinner than the layer)
+    /// Before: the least depth of an inner vertex under its outer one, along the exterior's
+    /// normal, as a fraction of the layer's thickness (negative: the layer folded over).
+    double thinnest_before = 0;
+};
+
+/// Makes the pillow layer of a fitted structure as thick as pillow_blocks made it. Blocks
+/// `first_pillow_block` onwards are those pillow_blocks added (inner face first, outer face on
+/// the surface). Fitting moves the outer vertices onto the surface, by more than the layer's
+/// thickness where the structure started far from it (the corners of a voxel staircase); the
+/// inner vertices, spread from them smoothly, lag behind, and the layer's radial edges collapse.
+/// Here each inner vertex goes the layer's thickness (`options.thickness` times the mean
+/// exterior edge at the outer vertex) under its outer one along the exterior's vertex normal,
+/// less where the bone is thinner (the point must lie inside `surface`, at least half that
+/// depth from it, else the depth is reduced, and after 4 reductions the vertex stays); the rest
+/// of the structure follows those moves as a harmonic field (finite-element Laplacian).
+/// Exterior vertices do not move. (Resetting only the thin places was tried: on the femurs,
+/// the blocks around them then kept the fit's uneven layer, and two meshes came out worse.)
+/// \throw InvalidInput if the options are out of range, or a block from `first_pillow_block`
+/// on has an exterior vertex on its inner face.
+PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, const SurfaceIndex& surface,
+                               const PillowOptions& options = {});
 
 /// Seeds giving about `elements` elements once pillow_blocks (with `options`) has added its
 /// layer: seeds_for_element_count with its target corrected for the layer's elements (three

@@ -9,7 +9,9 @@
 
 #include "hexmap/algorithms/templates/block_templates.h"
 #include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/improvement/hex_optimization.h"
 #include "hexmap/algorithms/morph/mapping.h"
 #include "hexmap/algorithms/morph/morph.h"
 #include "hexmap/algorithms/registration/registration.h"
@@ -349,9 +351,42 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
     fo.harmonic_interior = true;
     fo.global_untangling = options.untangle_blocks;
     fit_blocks(b, index, fo, progress);
+    if (options.pillow) {
+        // Where the fit moved the surface vertices farther than the layer is thick, the layer
+        // collapsed: put it back, and repair the blocks from there (kept unless more invert).
+        const std::vector<Vec3> fitted = b.points;
+        const int inverted_fitted = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
+        PillowOptions po;
+        po.thickness = options.pillow_thickness;
+        const PillowRefit pr = refit_pillow_layer(b, r.core_blocks, index, po);
+        if (pr.inner_vertices > 0) {
+            std::vector<VertexRole> roles(b.points.size(), VertexRole::free);
+            const HexTopology topo = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+            for (int v : topo.exterior_vertices)
+                roles[v] = VertexRole::on_surface;
+            optimize_hexes(b.points, b.blocks, roles, &index, fo.repair, progress);
+            const int inverted = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
+            char text[280];
+            std::snprintf(text, sizeof text,
+                          "pillow layer refitted: at its thinnest %.2f of its thickness (< 0: folded), %d of %d "
+                          "inner vertices under half of it, %d of them left (no room), %d -> %d block(s) inverted%s",
+                          pr.thinnest_before, pr.thin, pr.inner_vertices, pr.kept, inverted_fitted, inverted,
+                          inverted > inverted_fitted ? "; not kept" : "");
+            report(progress, MessageKind::info, text);
+            if (inverted > inverted_fitted)
+                b.points = fitted;
+        }
+    }
     b.seeds = seeds_from_element_size(b, element_size);
     r.min_scaled_jacobian = min_scaled_jacobian(b.points, b.blocks);
     r.inverted_blocks = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
+    for (const Hex& hx : b.blocks) {
+        const hex::Corners c = hex::corners_of(b.points, hx);
+        const double ratio = hex_edge_ratio(c);
+        r.max_edge_ratio = std::max(r.max_edge_ratio, ratio);
+        if (hex_scaled_jacobian(c) < options.poor_block_sj || ratio > options.poor_block_edge_ratio)
+            ++r.poor_blocks;
+    }
     r.blocks = std::move(b);
     r.grid_shift = shift;
     r.block_size = h;
@@ -367,12 +402,20 @@ VoxelBlocksResult voxel_blocks_at_size(const TriangleSurface& surface, const Sur
                                        const VoxelOptions& options, const ProgressCallback& progress)
 {
     // Which cubes a bone's thin parts fill depends on where the grid lies; a fit that leaves
-    // blocks inverted is tried again on grids shifted by half a cube, and the best kept (fewest
-    // inverted blocks, then the highest minimum scaled Jacobian; the first of equals).
+    // blocks poor is tried again on grids shifted by half a cube, and the best kept (fewest
+    // inverted blocks, then fewest poor ones, then the highest minimum scaled Jacobian; the
+    // first of equals).
     const std::vector<Vec3> shifts = options.try_shifted_grids
                                          ? std::vector<Vec3>{Vec3(0, 0, 0), Vec3(0.5, 0, 0), Vec3(0, 0.5, 0),
                                                              Vec3(0, 0, 0.5), Vec3(0.5, 0.5, 0.5)}
                                          : std::vector<Vec3>{Vec3(0, 0, 0)};
+    const auto better = [](const VoxelBlocksResult& a, const VoxelBlocksResult& b) {
+        if (a.inverted_blocks != b.inverted_blocks)
+            return a.inverted_blocks < b.inverted_blocks;
+        if (a.poor_blocks != b.poor_blocks)
+            return a.poor_blocks < b.poor_blocks;
+        return a.min_scaled_jacobian > b.min_scaled_jacobian;
+    };
     VoxelBlocksResult best;
     for (size_t i = 0; i < shifts.size(); ++i) {
         VoxelBlocksResult r;
@@ -384,23 +427,23 @@ VoxelBlocksResult voxel_blocks_at_size(const TriangleSurface& surface, const Sur
             best.attempts = static_cast<int>(i) + 1; // no cube inside on that grid: not a candidate
             continue;
         }
-        if (r.inverted_blocks > 0 && i + 1 < shifts.size()) {
-            char text[160];
-            if (i == 0)
-                std::snprintf(text, sizeof text, "first grid: %d block(s) inverted after fitting; trying another",
-                              r.inverted_blocks);
-            else
-                std::snprintf(text, sizeof text,
-                              "grid shifted by (%.1f, %.1f, %.1f) cube: %d block(s) inverted after fitting; trying "
-                              "another",
-                              shifts[i].x(), shifts[i].y(), shifts[i].z(), r.inverted_blocks);
+        if (r.poor_blocks > 0 && i + 1 < shifts.size()) {
+            char where[80] = "first grid";
+            if (i > 0)
+                std::snprintf(where, sizeof where, "grid shifted by (%.1f, %.1f, %.1f) cube", shifts[i].x(),
+                              shifts[i].y(), shifts[i].z());
+            char text[240];
+            std::snprintf(text, sizeof text,
+                          "%s: %d block(s) inverted and %d poor after fitting (min scaled Jacobian %.3f, largest "
+                          "edge ratio %.1f); trying another",
+                          where, r.inverted_blocks, r.poor_blocks - r.inverted_blocks, r.min_scaled_jacobian,
+                          r.max_edge_ratio);
             report(progress, MessageKind::info, text);
         }
-        if (i == 0 || r.inverted_blocks < best.inverted_blocks ||
-            (r.inverted_blocks == best.inverted_blocks && r.min_scaled_jacobian > best.min_scaled_jacobian))
+        if (i == 0 || better(r, best))
             best = std::move(r);
         best.attempts = static_cast<int>(i) + 1;
-        if (best.inverted_blocks == 0)
+        if (best.poor_blocks == 0)
             break;
     }
     return best;
@@ -415,9 +458,11 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         throw InvalidInput("a voxel template needs a surface");
     if (options.block_size < 0 || options.element_size < 0 ||
         !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1 ||
-        !(options.coverage > 0) || !(options.sag > 0) || options.max_blocks < 1)
+        !(options.coverage > 0) || !(options.sag > 0) || options.max_blocks < 1 ||
+        !(options.poor_block_sj >= 0 && options.poor_block_sj < 1) || !(options.poor_block_edge_ratio >= 1))
         throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5), "
-                           "size_attempts and max_blocks >= 1, coverage > 0 and sag > 0");
+                           "size_attempts and max_blocks >= 1, coverage > 0, sag > 0, poor_block_sj in [0, 1) and "
+                           "poor_block_edge_ratio >= 1");
     const SurfaceIndex index(surface);
     // What the blocks leave out, and the seeds: the element size asked for or the default
     // (see VoxelOptions::element_size).
@@ -442,12 +487,15 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     // The default size, and smaller ones while blocks stay inverted or the surface lies far
     // from them: a part thinner than the cubes (a lamina, a process, a shaft) or more curved
     // than they follow is what does both, and smaller cubes follow it.
-    const auto covers = [&](const VoxelBlocksResult& r) {
-        return r.inverted_blocks == 0 && r.uncovered <= options.coverage * r.block_size;
-    };
+    const auto covering = [&](const VoxelBlocksResult& r) { return r.uncovered <= options.coverage * r.block_size; };
+    const auto covers = [&](const VoxelBlocksResult& r) { return r.poor_blocks == 0 && covering(r); };
     const auto better = [&](const VoxelBlocksResult& a, const VoxelBlocksResult& b) {
         if (a.inverted_blocks != b.inverted_blocks)
             return a.inverted_blocks < b.inverted_blocks;
+        if (covering(a) != covering(b))
+            return covering(a);
+        if (a.poor_blocks != b.poor_blocks)
+            return a.poor_blocks < b.poor_blocks;
         if (a.uncovered < b.uncovered - 1e-9 || a.uncovered > b.uncovered + 1e-9)
             return a.uncovered < b.uncovered;
         return a.min_scaled_jacobian > b.min_scaled_jacobian;
@@ -462,6 +510,11 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
             if (best.inverted_blocks > 0)
                 std::snprintf(text, sizeof text, "%d block(s) still inverted: trying %.2f mm cubes", best.inverted_blocks,
                               o.block_size);
+            else if (best.poor_blocks > 0 && covering(best))
+                std::snprintf(text, sizeof text,
+                              "%d block(s) still poor (min scaled Jacobian %.3f, largest edge ratio %.1f): trying "
+                              "%.2f mm cubes",
+                              best.poor_blocks, best.min_scaled_jacobian, best.max_edge_ratio, o.block_size);
             else
                 std::snprintf(text, sizeof text,
                               "the bone's surface lies up to %.2f mm from the blocks: trying %.2f mm cubes",

@@ -26,17 +26,25 @@ struct VoxelOptions {
     bool pillow = true;      ///< add the layer of blocks under the surface (pillow_blocks)
     /// Pillow thickness as a fraction of the block size, (0, 0.5).
     double pillow_thickness = 0.3;
-    /// When the fit leaves blocks inverted, try again on the grid shifted by half a cube (along
-    /// each principal axis, then all three) and keep the best attempt.
+    /// A fitted block is poor when its scaled Jacobian is below this, or its edge ratio (longest
+    /// over shortest edge) above `poor_block_edge_ratio`: meshed and projected, it gives
+    /// nearly flat or nearly collapsed elements (an inverted block is poor too). Grids and
+    /// sizes are tried while blocks are poor (see try_shifted_grids, size_attempts). [0, 1).
+    double poor_block_sj = 0.1;
+    double poor_block_edge_ratio = 20.0; ///< see poor_block_sj, >= 1
+    /// When the fit leaves blocks poor (see poor_block_sj), try again on the grid shifted by half
+    /// a cube (along each principal axis, then all three) and keep the best attempt (fewest
+    /// inverted blocks, then fewest poor ones, then the highest minimum scaled Jacobian).
     bool try_shifted_grids = true;
     /// When the per-vertex repair of the fit leaves blocks inverted, move the vertices around
     /// them together (FitOptions::global_untangling) before another grid or size is tried.
     bool untangle_blocks = true;
-    /// With the default block size (block_size 0): when blocks stay inverted on every grid, or
-    /// the blocks leave part of the bone out (see `coverage`), try again with cubes 0.8 times as
-    /// large, up to this many sizes in all. The first size that is valid and covers the bone is
-    /// kept; if none is, the best (fewest inverted blocks, then the closest cover, then the
-    /// highest minimum). >= 1.
+    /// With the default block size (block_size 0): when blocks stay inverted or poor on every
+    /// grid, or the blocks leave part of the bone out (see `coverage`), try again with cubes 0.8
+    /// times as large, up to this many sizes in all. The first size without poor blocks that
+    /// covers the bone is kept; if none is, the best (fewest inverted blocks, then one that
+    /// covers, then the fewest poor blocks, then the closest cover, then the highest minimum).
+    /// >= 1.
     int size_attempts = 6;
     /// With the default block size: every vertex of the bone's surface must lie within this
     /// many cube edges of the blocks. A part thinner than the cubes (a femoral shaft in cubes of
@@ -47,8 +55,9 @@ struct VoxelOptions {
     /// With the default block size: a smaller size that gives more blocks than this (pillow
     /// blocks included) is kept only if no larger one was valid, and no smaller size is tried
     /// after it: the coverage is then the closest that this many blocks reach. (Phalanges take
-    /// 450-850 blocks, femurs 550-2900.) >= 1.
-    int max_blocks = 3000;
+    /// 450-850 blocks, femurs 550-2900, vertebrae 2000-6000: their processes and rims need cubes
+    /// of about 2 mm.) >= 1.
+    int max_blocks = 6000;
 };
 
 /// Outcome of make_voxel_blocks.
@@ -61,6 +70,8 @@ struct VoxelBlocksResult {
     int pillow_blocks = 0;      ///< blocks of the pillow layer
     double min_scaled_jacobian = 0; ///< of the fitted blocks
     int inverted_blocks = 0;    ///< fitted blocks with scaled Jacobian <= 0 (should be none)
+    int poor_blocks = 0;        ///< fitted blocks that are poor (VoxelOptions::poor_block_sj), inverted ones included
+    double max_edge_ratio = 0;  ///< of the fitted blocks
     double block_size = 0;      ///< mm, the cubes' edge (VoxelOptions::block_size or its default)
     Vec3 grid_shift = Vec3::Zero(); ///< of the grid kept, in cubes along the principal axes
     int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids), over all sizes
