@@ -122,7 +122,27 @@ TEST(PillowRefitTest, box_pillow_layer_folded_by_the_fit)
     const std::vector<Vec3> exterior_before = b.points;
     ASSERT_GT(blocks_below(b.points, b.blocks, 0.0).size(), 0u) << "the fit no longer folds the layer: this test needs another case";
 
+    // Where each inner vertex should go: the layer's thickness (0.3 of the mean exterior edge at
+    // its outer vertex) under it, along the exterior's vertex normal.
+    const HexTopology before_topo = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    const std::vector<Vec3> normals = exterior_vertex_normals(b.points, before_topo);
+    std::vector<double> edge_sum(b.points.size(), 0.0);
+    std::vector<int> edge_count(b.points.size(), 0);
+    for (const BlockFace& f : before_topo.exterior_faces)
+        for (int k = 0; k < 4; ++k) {
+            const double l = (b.points[f.v[k]] - b.points[f.v[(k + 1) % 4]]).norm();
+            edge_sum[f.v[k]] += l;
+            ++edge_count[f.v[k]];
+            edge_sum[f.v[(k + 1) % 4]] += l;
+            ++edge_count[f.v[(k + 1) % 4]];
+        }
     const PillowRefit r = refit_pillow_layer(b, static_cast<int>(core.blocks.size()), idx, po);
+    for (size_t e = core.blocks.size(); e < b.blocks.size(); ++e)
+        for (int k = 0; k < 4; ++k) {
+            const int in = b.blocks[e][k], out = b.blocks[e][k + 4];
+            const Vec3 want = b.points[out] - po.thickness * edge_sum[out] / edge_count[out] * normals[out];
+            EXPECT_LT((b.points[in] - want).norm(), 1e-9) << "inner vertex " << in;
+        }
     EXPECT_EQ(r.inner_vertices, 56);
     EXPECT_GT(r.thin, 0);
     EXPECT_EQ(r.kept, 0);

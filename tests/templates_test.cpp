@@ -407,12 +407,9 @@ TriangleSurface load_bone(const std::filesystem::path& p)
     return s;
 }
 
-// Which cubes fill a thin process depends on where the grid lies: on this L3 vertebra at 4 mm,
-// with per-vertex repair alone, the first grid's fit leaves blocks inverted and a grid shifted
-// by half a cube does not. Global untangling of the blocks makes the first grid valid.
 // Which cubes a lamina or a process fills depends on where the grid lies: on this L3 in 4 mm
-// cubes the first grid's fit leaves poor blocks (nearly flat or nearly collapsed), and a
-// shifted grid fewer.
+// cubes, with per-vertex repair alone, the first grid's fit leaves poor blocks (nearly flat or
+// nearly collapsed), and a grid shifted by half a cube fewer.
 TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhileBlocksArePoor)
 {
     HEXMAP_REQUIRE_SHARED(l3, "vertebra/spinetoolkit_verse561_L3.stl");
@@ -430,11 +427,12 @@ TEST(TemplatesSlow, VoxelTemplateTriesShiftedGridsWhileBlocksArePoor)
     EXPECT_LT(r.poor_blocks, first.poor_blocks);
     EXPECT_EQ(r.inverted_blocks, 0);
     EXPECT_NE(r.grid_shift, Vec3::Zero());
-    EXPECT_EQ(static_cast<int>(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size()), r.inverted_blocks);
+    EXPECT_EQ(blocks_below(r.blocks.points, r.blocks.blocks, 0.0).size(), 0u);
     vo.try_shifted_grids = false;
     vo.untangle_blocks = true;
     const VoxelBlocksResult u = make_voxel_blocks(s, vo);
     EXPECT_EQ(u.inverted_blocks, 0);
+    EXPECT_EQ(blocks_below(u.blocks.points, u.blocks.blocks, 0.0).size(), 0u);
     EXPECT_EQ(u.attempts, 1);
     EXPECT_EQ(u.blocks.blocks.size(), first.blocks.blocks.size());
     std::printf("L3 at 4 mm: first grid %d poor blocks (%d inverted, min SJ %.3f, edge ratio %.1f); %d grid(s) tried, "

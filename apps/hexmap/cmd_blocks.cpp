@@ -61,7 +61,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         }
         if (v.sizes_tried > 1)
             detail += "; " + std::to_string(v.sizes_tried) + " cube sizes tried from the default (diagonal / 20) down, "
-                      "as blocks stayed inverted or the surface lay farther than 0.4 cube edges from them";
+                      "as blocks stayed poor (scaled Jacobian < 0.1 or edge ratio > 20) or the surface lay farther than 0.4 cube edges from them";
         blocks = std::move(v.blocks);
     } else {
         BlockStructure raw;
@@ -136,7 +136,7 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
         ->capture_default_str();
     c->add_option("--slabs", a->slabs, "ogrid: slabs along the principal axis")->check(CLI::Range(1, 1000))->capture_default_str();
     c->add_option("--block-size", a->block_size,
-                  "voxel: cube edge in mm (default: diagonal/20, or down to 0.33 times that in steps of 0.8 while blocks stay inverted or the bone's surface lies farther than 0.4 cube edges from the blocks)")
+                  "voxel: cube edge in mm (default: diagonal/20, or down to 0.33 times that in steps of 0.8 while blocks stay poor (scaled Jacobian < 0.1 or edge ratio > 20) or the bone's surface lies farther than 0.4 cube edges from the blocks)")
         ->check(positive());
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
     c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid about 16000 elements, box diagonal/30, voxel block size/2, smaller where the bone is more curved than that follows)")

@@ -203,8 +203,10 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
         ++r.inner_vertices;
         fixed[v] = 1;
         const double depth = options.thickness * edge_sum[o] / std::max(1, edge_count[o]);
-        if (depth <= 0)
+        if (!(depth > 0) || normals[o].squaredNorm() < 0.25) {
+            ++r.kept; // collapsed edges or no normal there: nothing to measure from
             continue;
+        }
         const double now = (pts[o] - pts[v]).dot(normals[o]) / depth;
         r.thinnest_before = std::min(r.thinnest_before, now);
         if (now < 0.5)
@@ -220,8 +222,8 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
         if (!placed)
             ++r.kept;
     }
-    if (r.inner_vertices == 0)
-        r.thinnest_before = 0;
+    if (!std::isfinite(r.thinnest_before))
+        r.thinnest_before = 0; // nothing measured
     const WeightedNeighbours w = hex_laplacian_neighbours(pts, blocks.blocks);
     spread_harmonically(d, w.neighbours, w.weights, fixed);
     for (int v = 0; v < np; ++v)

@@ -52,7 +52,9 @@ BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& 
 struct PillowRefit {
     int inner_vertices = 0; ///< inner vertices of the layer
     int thin = 0;           ///< of them, less than half the thickness under their outer ones before
-    int kept = 0;           ///< of them, left where they were: no room inside the bone (a wall thinner than the layer)
+    /// Of them, left where they were: no room inside the bone (a wall thinner than the layer),
+    /// or no exterior normal or edge at the outer vertex to measure from.
+    int kept = 0;
     /// Before: the least depth of an inner vertex under its outer one, along the exterior's
     /// normal, as a fraction of the layer's thickness (negative: the layer folded over).
     double thinnest_before = 0;

@@ -250,6 +250,27 @@ void round_off(BlockStructure& b, int iterations)
 
 namespace {
 
+/// Inverted and poor blocks (VoxelOptions::poor_block_sj; inverted ones are poor too) and the
+/// largest edge ratio of a structure.
+struct BlockCounts {
+    int inverted = 0;
+    int poor = 0;
+    double max_edge_ratio = 0;
+};
+
+BlockCounts count_blocks(const BlockStructure& b, const VoxelOptions& options)
+{
+    BlockCounts n;
+    for (const Hex& hx : b.blocks) {
+        const hex::Corners c = hex::corners_of(b.points, hx);
+        const double sj = hex_scaled_jacobian(c), ratio = hex_edge_ratio(c);
+        n.max_edge_ratio = std::max(n.max_edge_ratio, ratio);
+        n.inverted += sj <= 0 ? 1 : 0;
+        n.poor += sj <= 0 || sj < options.poor_block_sj || ratio > options.poor_block_edge_ratio ? 1 : 0;
+    }
+    return n;
+}
+
 /// One attempt: the grid shifted by `shift` (fractions of a cube along the principal axes).
 VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const SurfaceIndex& index, const VoxelOptions& options,
                                      const Vec3& shift, const ProgressCallback& progress)
@@ -355,7 +376,7 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
         // Where the fit moved the surface vertices farther than the layer is thick, the layer
         // collapsed: put it back, and repair the blocks from there (kept unless more invert).
         const std::vector<Vec3> fitted = b.points;
-        const int inverted_fitted = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
+        const BlockCounts before = count_blocks(b, options);
         PillowOptions po;
         po.thickness = options.pillow_thickness;
         const PillowRefit pr = refit_pillow_layer(b, r.core_blocks, index, po);
@@ -365,28 +386,28 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
             for (int v : topo.exterior_vertices)
                 roles[v] = VertexRole::on_surface;
             optimize_hexes(b.points, b.blocks, roles, &index, fo.repair, progress);
-            const int inverted = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
-            char text[280];
+            const BlockCounts after = count_blocks(b, options);
+            // Kept unless more blocks are inverted, or as many and more are poor.
+            const bool worse = after.inverted > before.inverted ||
+                               (after.inverted == before.inverted && after.poor > before.poor);
+            char text[320];
             std::snprintf(text, sizeof text,
                           "pillow layer refitted: at its thinnest %.2f of its thickness (< 0: folded), %d of %d "
-                          "inner vertices under half of it, %d of them left (no room), %d -> %d block(s) inverted%s",
-                          pr.thinnest_before, pr.thin, pr.inner_vertices, pr.kept, inverted_fitted, inverted,
-                          inverted > inverted_fitted ? "; not kept" : "");
+                          "inner vertices under half of it, %d left (no room); blocks inverted %d -> %d, poor %d -> "
+                          "%d%s",
+                          pr.thinnest_before, pr.thin, pr.inner_vertices, pr.kept, before.inverted, after.inverted,
+                          before.poor, after.poor, worse ? "; not kept" : "");
             report(progress, MessageKind::info, text);
-            if (inverted > inverted_fitted)
+            if (worse)
                 b.points = fitted;
         }
     }
     b.seeds = seeds_from_element_size(b, element_size);
     r.min_scaled_jacobian = min_scaled_jacobian(b.points, b.blocks);
     r.inverted_blocks = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
-    for (const Hex& hx : b.blocks) {
-        const hex::Corners c = hex::corners_of(b.points, hx);
-        const double ratio = hex_edge_ratio(c);
-        r.max_edge_ratio = std::max(r.max_edge_ratio, ratio);
-        if (hex_scaled_jacobian(c) < options.poor_block_sj || ratio > options.poor_block_edge_ratio)
-            ++r.poor_blocks;
-    }
+    const BlockCounts counts = count_blocks(b, options);
+    r.poor_blocks = counts.poor;
+    r.max_edge_ratio = counts.max_edge_ratio;
     r.blocks = std::move(b);
     r.grid_shift = shift;
     r.block_size = h;
@@ -484,7 +505,7 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         measure(r);
         return r;
     }
-    // The default size, and smaller ones while blocks stay inverted or the surface lies far
+    // The default size, and smaller ones while blocks stay poor or the surface lies far
     // from them: a part thinner than the cubes (a lamina, a process, a shaft) or more curved
     // than they follow is what does both, and smaller cubes follow it.
     const auto covering = [&](const VoxelBlocksResult& r) { return r.uncovered <= options.coverage * r.block_size; };

@@ -12,7 +12,7 @@ namespace hexmap {
 /// Options of make_voxel_blocks.
 struct VoxelOptions {
     /// Edge of the grid's cubes in mm; 0: the bounding-box diagonal / 20, or smaller if blocks
-    /// stay inverted (size_attempts). Holes narrower than about one block (a foramen) close;
+    /// stay poor or the bone is not covered (size_attempts). Holes narrower than about one block (a foramen) close;
     /// wider ones stay open.
     double block_size = 0;
     /// mm, for the seeds; 0: block_size / 2, or less where the bone is more curved than that
@@ -84,9 +84,12 @@ struct VoxelBlocksResult {
 /// Makes a template for `surface` (closed, outward, mm): the cubes of a grid in the surface's
 /// principal frame whose centres lie inside it, completed so that every grid vertex has a
 /// manifold neighbourhood and no cavity is enclosed, reduced to its largest face-connected
-/// piece; then fitted onto the surface (exterior vertices by displacement mapping, the rest by
-/// the thin-plate spline, poor blocks repaired), given a pillow layer and fitted again. When
-/// the fit leaves blocks inverted, shifted grids are tried (VoxelOptions::try_shifted_grids).
+/// piece; its staircase rounded off and given a pillow layer; then fitted onto the surface (a
+/// smooth morph most of the way, exterior vertices onto the surface by displacement mapping,
+/// the rest harmonically, poor blocks repaired), the pillow layer put back to its thickness
+/// under the surface (refit_pillow_layer; kept unless more blocks are inverted, or as many and
+/// more are poor) and the blocks repaired again. When the fit leaves blocks poor, shifted grids
+/// are tried (VoxelOptions::try_shifted_grids).
 /// \throw InvalidInput for an empty surface or options out of range, or a block size so large
 /// that no cube lies inside.
 VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options = {},
