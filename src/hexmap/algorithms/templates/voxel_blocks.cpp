@@ -515,10 +515,15 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
             return a.inverted_blocks < b.inverted_blocks;
         if (covering(a) != covering(b))
             return covering(a);
+        // Both cover: the fewer poor blocks. Neither does: the closer cover (a part of the bone
+        // left out is no success either), then the fewer poor blocks.
+        const bool closer = a.uncovered < b.uncovered - 1e-9, farther = a.uncovered > b.uncovered + 1e-9;
+        if (!covering(a) && (closer || farther))
+            return closer;
         if (a.poor_blocks != b.poor_blocks)
             return a.poor_blocks < b.poor_blocks;
-        if (a.uncovered < b.uncovered - 1e-9 || a.uncovered > b.uncovered + 1e-9)
-            return a.uncovered < b.uncovered;
+        if (closer || farther)
+            return closer;
         return a.min_scaled_jacobian > b.min_scaled_jacobian;
     };
     VoxelBlocksResult best;

@@ -42,8 +42,9 @@ struct VoxelOptions {
     /// With the default block size (block_size 0): when blocks stay inverted or poor on every
     /// grid, or the blocks leave part of the bone out (see `coverage`), try again with cubes 0.8
     /// times as large, up to this many sizes in all. The first size without poor blocks that
-    /// covers the bone is kept; if none is, the best (fewest inverted blocks, then one that
-    /// covers, then the fewest poor blocks, then the closest cover, then the highest minimum).
+    /// covers the bone is kept; if none is, the best: the fewest inverted blocks, then one that
+    /// covers (of those, the fewest poor blocks), else the closest cover (then the fewest poor
+    /// blocks), then the highest minimum.
     /// >= 1.
     int size_attempts = 6;
     /// With the default block size: every vertex of the bone's surface must lie within this
