@@ -101,6 +101,34 @@ BlockStructure make_box_block(const TriangleSurface& surface, double element_siz
 
 namespace hexmap {
 
+namespace {
+
+/// Per vertex: the summed length (mm) and the number of the exterior edges at it.
+struct ExteriorEdges {
+    std::vector<double> sum;
+    std::vector<int> count;
+    /// `fraction` of the mean length at vertex v (0 off the exterior).
+    [[nodiscard]] double mean_times(double fraction, int v) const { return fraction * sum[v] / std::max(1, count[v]); }
+};
+
+ExteriorEdges exterior_edges(const std::vector<Vec3>& points, const HexTopology& topo)
+{
+    std::vector<double> sum(points.size(), 0.0);
+    std::vector<int> count(points.size(), 0);
+    for (const BlockFace& f : topo.exterior_faces)
+        for (int k = 0; k < 4; ++k) {
+            const int a = f.v[k], b = f.v[(k + 1) % 4];
+            const double l = (points[a] - points[b]).norm();
+            sum[a] += l;
+            sum[b] += l;
+            ++count[a];
+            ++count[b];
+        }
+    return {std::move(sum), std::move(count)};
+}
+
+} // namespace
+
 BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& options)
 {
     if (!(options.thickness > 0 && options.thickness < 0.5) || options.layer_nodes < 2)
@@ -110,23 +138,13 @@ BlockStructure pillow_blocks(const BlockStructure& blocks, const PillowOptions& 
     const int np = static_cast<int>(blocks.points.size());
     const HexTopology topo = hex_topology(blocks.blocks, np);
     const std::vector<Vec3> normals = exterior_vertex_normals(blocks.points, topo);
-    std::vector<double> edge_sum(np, 0.0);
-    std::vector<int> edge_count(np, 0);
-    for (const BlockFace& f : topo.exterior_faces)
-        for (int k = 0; k < 4; ++k) {
-            const int a = f.v[k], b = f.v[(k + 1) % 4];
-            const double l = (blocks.points[a] - blocks.points[b]).norm();
-            edge_sum[a] += l;
-            edge_sum[b] += l;
-            ++edge_count[a];
-            ++edge_count[b];
-        }
+    const ExteriorEdges edges = exterior_edges(blocks.points, topo);
     BlockStructure out;
     out.points = blocks.points;
     std::vector<int> inner(np, -1);
     for (int v : topo.exterior_vertices) {
         inner[v] = static_cast<int>(out.points.size());
-        const double h = options.thickness * edge_sum[v] / std::max(1, edge_count[v]);
+        const double h = edges.mean_times(options.thickness, v);
         out.points.push_back(blocks.points[v] - h * normals[v]);
     }
     // The old blocks now use the inner copies.
@@ -171,17 +189,7 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
     const HexTopology topo = hex_topology(blocks.blocks, np);
     std::vector<Vec3>& pts = blocks.points;
     const std::vector<Vec3> normals = exterior_vertex_normals(pts, topo);
-    std::vector<double> edge_sum(np, 0.0);
-    std::vector<int> edge_count(np, 0);
-    for (const BlockFace& f : topo.exterior_faces)
-        for (int k = 0; k < 4; ++k) {
-            const int a = f.v[k], b = f.v[(k + 1) % 4];
-            const double l = (pts[a] - pts[b]).norm();
-            edge_sum[a] += l;
-            edge_sum[b] += l;
-            ++edge_count[a];
-            ++edge_count[b];
-        }
+    const ExteriorEdges edges = exterior_edges(pts, topo);
     // The outer vertex of each inner one (the same for every pillow block around it).
     std::vector<int> outer(np, -1);
     for (int e = first_pillow_block; e < nb; ++e)
@@ -202,7 +210,7 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
         const int o = outer[v];
         ++r.inner_vertices;
         fixed[v] = 1;
-        const double depth = options.thickness * edge_sum[o] / std::max(1, edge_count[o]);
+        const double depth = edges.mean_times(options.thickness, o);
         if (!(depth > 0) || normals[o].squaredNorm() < 0.25) {
             ++r.kept; // collapsed edges or no normal there: nothing to measure from
             continue;

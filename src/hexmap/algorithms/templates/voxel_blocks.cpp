@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 
@@ -250,11 +251,12 @@ void round_off(BlockStructure& b, int iterations)
 
 namespace {
 
-/// Inverted and poor blocks (VoxelOptions::poor_block_sj; inverted ones are poor too) and the
-/// largest edge ratio of a structure.
+/// Inverted and poor blocks (VoxelOptions::poor_block_sj; inverted ones are poor too), the
+/// smallest scaled Jacobian and the largest edge ratio of a structure.
 struct BlockCounts {
     int inverted = 0;
     int poor = 0;
+    double min_scaled_jacobian = 1; ///< as min_scaled_jacobian (block_topology.h)
     double max_edge_ratio = 0;
 };
 
@@ -264,6 +266,7 @@ BlockCounts count_blocks(const BlockStructure& b, const VoxelOptions& options)
     for (const Hex& hx : b.blocks) {
         const hex::Corners c = hex::corners_of(b.points, hx);
         const double sj = hex_scaled_jacobian(c), ratio = hex_edge_ratio(c);
+        n.min_scaled_jacobian = std::min(n.min_scaled_jacobian, sj);
         n.max_edge_ratio = std::max(n.max_edge_ratio, ratio);
         n.inverted += sj <= 0 ? 1 : 0;
         n.poor += sj <= 0 || sj < options.poor_block_sj || ratio > options.poor_block_edge_ratio ? 1 : 0;
@@ -403,9 +406,9 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
         }
     }
     b.seeds = seeds_from_element_size(b, element_size);
-    r.min_scaled_jacobian = min_scaled_jacobian(b.points, b.blocks);
-    r.inverted_blocks = static_cast<int>(blocks_below(b.points, b.blocks, 0.0).size());
     const BlockCounts counts = count_blocks(b, options);
+    r.min_scaled_jacobian = counts.min_scaled_jacobian;
+    r.inverted_blocks = counts.inverted;
     r.poor_blocks = counts.poor;
     r.max_edge_ratio = counts.max_edge_ratio;
     r.blocks = std::move(b);
