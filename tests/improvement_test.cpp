@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <iostream>
+#include <random>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -258,7 +260,9 @@ TEST(ImprovementTest, SurfaceNodesOfStuckElementsAreReleased)
         if ((plate.points[i] - Vec3(4, 4, 1)).norm() < 1e-9)
             top = i;
     ASSERT_GE(top, 0);
-    plate.points[top] = Vec3(4.3, 4.3, 0);
+    // Straight through the plate to the bottom face. (Pushed to (4.3, 4.3, 0) instead, it slides
+    // back on the surface since the optimiser's moves keep to the edge-ratio limit.)
+    plate.points[top] = Vec3(4, 4, 0);
     ASSERT_GT(inverted_count(plate), 0);
     ImproveOptions o;
     o.release_at_most = 0;
@@ -518,6 +522,57 @@ TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
         if (mr.surface_node[i]) {
             EXPECT_LT(idx.closest_point(mr.mesh.points[i]).distance, 1e-3);
         }
+}
+
+
+// The scaled Jacobian does not see a hex flattened into a slab with square corners, and moves
+// that raise the worst corner make such slabs: the blocks fitted to the ellipsoid, perturbed
+// (16 draws) and optimised towards 0.9 with the exterior sliding on the surface, end with edge
+// ratios up to 56 without a limit. With `max_edge_ratio` 20 no move raises the ratio around a
+// vertex above 20 (or above what it was), and the minimum scaled Jacobian is as good.
+TEST(ImprovementTest, OptimiserMovesKeepTheEdgeRatioLimit)
+{
+    const TriangleSurface ell = test::make_ellipsoid(6, 5, 4);
+    const SurfaceIndex idx(ell);
+    auto largest_ratio = [](const std::vector<Vec3>& p, const std::vector<Hex>& hexes) {
+        double m = 1;
+        for (const Hex& h : hexes)
+            m = std::max(m, hex_edge_ratio(hex::corners_of(p, h)));
+        return m;
+    };
+    int above_without = 0;
+    for (unsigned seed = 1; seed <= 16; ++seed) {
+        BlockStructure b = test::blocks_on_ellipsoid(idx);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-0.8, 0.8);
+        const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+        std::vector<VertexRole> roles(b.points.size(), VertexRole::free);
+        for (int v : t.exterior_vertices)
+            roles[v] = VertexRole::on_surface;
+        for (size_t v = 0; v < b.points.size(); ++v) {
+            b.points[v] += Vec3(u(rng), u(rng), u(rng));
+            if (roles[v] == VertexRole::on_surface)
+                b.points[v] = idx.closest_point(b.points[v]).point;
+        }
+        std::vector<Vec3> free = b.points, limited = b.points;
+        HexOptimizationOptions o;
+        o.target_quality = 0.9;
+        const HexOptimizationResult rf = optimize_hexes(free, b.blocks, roles, &idx, o);
+        o.max_edge_ratio = 20;
+        const HexOptimizationResult rl = optimize_hexes(limited, b.blocks, roles, &idx, o);
+        const double start = largest_ratio(b.points, b.blocks);
+        if (largest_ratio(free, b.blocks) > 20)
+            ++above_without;
+        EXPECT_LE(largest_ratio(limited, b.blocks), std::max(20.0, start) + 1e-9) << "draw " << seed;
+        EXPECT_EQ(rl.inverted_after, 0) << "draw " << seed;
+        EXPECT_GT(rl.min_quality_after, rf.min_quality_after - 0.05) << "draw " << seed;
+    }
+    // (Measured: 11 of the 16 above 20 without the limit, up to 56.)
+    EXPECT_GE(above_without, 8);
+    HexOptimizationOptions bad;
+    bad.max_edge_ratio = 0.5;
+    std::vector<Vec3> p = test::blocks_on_ellipsoid(idx).points;
+    EXPECT_THROW(optimize_hexes(p, test::blocks_on_ellipsoid(idx).blocks, {}, nullptr, bad), InvalidInput);
 }
 
 } // namespace

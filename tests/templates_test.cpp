@@ -332,6 +332,45 @@ TEST(MorphTest, SphereOntoEllipsoidCarriesTheBlocksWithoutFolding)
     EXPECT_EQ(r.samples.size(), sphere.points.size());
 }
 
+// One poor block must not stop the morph everywhere. Beside the blocks of the sphere-onto-
+// ellipsoid case, a sheared block (scaled Jacobian 0.15) lies in the sphere's xz plane, tilted
+// so that the ellipsoid's stretch along x and squeeze along z flatten it further. With one step
+// for all, the morph stops when that block reaches the floor; with local step control only its
+// vertices stop, and the rest reaches the target.
+TEST(MorphTest, OnePoorBlockDoesNotStopTheMorphEverywhere)
+{
+    const TriangleSurface sphere = test::make_ellipsoid(20, 20, 20);
+    const TriangleSurface target = test::make_ellipsoid(30, 18, 10);
+    const SurfaceIndex index(target);
+    auto with_sheared_block = [] {
+        BlockStructure b = test::make_box_blocks(3, 3, 3, Vec3(-10, -10, -10), Vec3(10, 10, 10));
+        const double sin_angle = 0.15, len = 3;
+        const Vec3 o(12, -1.5, 0), e1(len, 0, 0), e2(0, len, 0),
+            e3 = len * Vec3(std::sqrt(1 - sin_angle * sin_angle), 0, sin_angle);
+        const int first = static_cast<int>(b.points.size());
+        for (const Vec3& p : {o, Vec3(o + e1), Vec3(o + e1 + e2), Vec3(o + e2), Vec3(o + e3), Vec3(o + e1 + e3),
+                              Vec3(o + e1 + e2 + e3), Vec3(o + e2 + e3)})
+            b.points.push_back(p);
+        b.blocks.push_back({first, first + 1, first + 2, first + 3, first + 4, first + 5, first + 6, first + 7});
+        return b;
+    };
+    BlockStructure global = with_sheared_block(), local = global;
+    const double start = min_scaled_jacobian(global.points, global.blocks);
+    ASSERT_NEAR(start, 0.15, 1e-9);
+    MorphOptions o;
+    o.local_step_control = false;
+    const MorphResult g = morph_onto(sphere.points, index, global.points, &global.blocks, o);
+    const MorphResult l = morph_onto(sphere.points, index, local.points, &local.blocks);
+    // (Measured: one step for all stops after 2 of 32 iterations at 3.1 mm; local, 0.99 mm.)
+    EXPECT_LT(g.iterations, 8);
+    EXPECT_EQ(l.iterations, 32);
+    EXPECT_LT(l.rms_after, 0.5 * g.rms_after) << l.rms_after << " against " << g.rms_after << " mm";
+    // Floor: the smaller of 0.1 and half the worst block at the start.
+    EXPECT_GE(l.min_block_quality, 0.5 * start - 1e-9);
+    EXPECT_GE(min_scaled_jacobian(local.points, local.blocks), 0.5 * start - 1e-9);
+    EXPECT_GT(l.steps_halved, 0);
+}
+
 // A template already on its bone stays where it is: the pulls between the surfaces' points
 // (sparse at the coarse levels, on a surface curved between them) must not drag it along. The
 // template is the bone sampled otherwise (its triangles' centroids), so no pull is zero by
@@ -347,6 +386,7 @@ TEST(MorphTest, SurfaceOntoItselfStaysPut)
     std::vector<Vec3> carried = centroids;
     MorphOptions o;
     o.max_points = 1500; // fewer than the bone's points: the coarse levels' samples are sparse
+    o.sample_spacing = 0;
     ASSERT_GT(bone.points.size(), static_cast<size_t>(o.max_points));
     const MorphResult r = morph_onto(centroids, index, carried, nullptr, o);
     double moved = 0, sum = 0;

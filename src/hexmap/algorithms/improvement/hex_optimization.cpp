@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "hexmap/algorithms/improvement/linear_program.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/core/hex.h"
 
@@ -172,12 +173,30 @@ public:
     [[nodiscard]] VertexRole role(int v) const { return roles_.empty() ? VertexRole::free : roles_[v]; }
 
     // Puts v at x (a surface vertex back onto the surface) and measures the hexes around it;
-    // false if that collapses an edge at v.
+    // false if that collapses an edge at v or raises the largest edge ratio around v above the
+    // cap (set_cap).
     bool trial(int v, const Vec3& x, double& energy, double& worst)
     {
         pts_[v] = role(v) == VertexRole::on_surface ? surface_->closest_point(x).point : x;
         local(v, energy, worst);
-        return min_incident_edge(v) >= 0.25 * start_edge_[v];
+        if (min_incident_edge(v) < 0.25 * start_edge_[v])
+            return false;
+        return edge_ratio_cap_ <= 0 || edge_ratio_around(v) <= edge_ratio_cap_;
+    }
+
+    [[nodiscard]] double edge_ratio_around(int v) const
+    {
+        double m = 1;
+        for (int e : incident_[v])
+            m = std::max(m, hex_edge_ratio(hex::corners_of(pts_, hexes_[e])));
+        return m;
+    }
+
+    // The moves of v that follow may not raise the largest edge ratio around it above the
+    // option or what it is now, whichever is larger.
+    void set_cap(int v)
+    {
+        edge_ratio_cap_ = opt_.max_edge_ratio > 0 ? std::max(opt_.max_edge_ratio, edge_ratio_around(v)) : 0.0;
     }
 
     // One attempt to improve vertex v; true if it moved.
@@ -189,6 +208,7 @@ public:
         local(v, e0, w0);
         if (e0 <= 0)
             return false;
+        set_cap(v);
         double min_edge = std::numeric_limits<double>::infinity();
         for (int e : incident_[v])
             for (const auto& ed : hex::edges) {
@@ -271,6 +291,7 @@ public:
         local(v, e0, w0);
         if (w0 >= opt_.target_quality)
             return false;
+        set_cap(v);
         const double min_edge = min_incident_edge(v);
         if (!(min_edge > 0) || !std::isfinite(min_edge))
             return false;
@@ -548,6 +569,7 @@ private:
     const std::vector<VertexRole>& roles_;
     const SurfaceIndex* surface_;
     HexOptimizationOptions opt_;
+    double edge_ratio_cap_ = 0; // of the vertex being moved, 0: none
     std::vector<std::vector<int>> incident_;
     bool scaled_energy_ = false;
     std::vector<double> start_edge_; // shortest edge at each vertex before optimisation, mm
@@ -566,6 +588,9 @@ HexOptimizationResult optimize_hexes(std::vector<Vec3>& points, const std::vecto
                            std::to_string(points.size()) + " points");
     if (!surface && std::find(roles.begin(), roles.end(), VertexRole::on_surface) != roles.end())
         throw InvalidInput("hex optimisation: vertices on a surface need the surface");
+    if (!(options.max_edge_ratio == 0 || options.max_edge_ratio >= 1))
+        throw InvalidInput("hex optimisation: max_edge_ratio must be 0 (no limit) or >= 1, got " +
+                           std::to_string(options.max_edge_ratio));
     Optimizer o(points, hexes, roles, surface, options);
     return o.run(progress);
 }

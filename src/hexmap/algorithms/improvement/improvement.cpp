@@ -288,6 +288,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
                std::to_string(r.min_sj_before) + ", " + std::to_string(inv) + " inverted before optimisation");
 
     HexOptimizationOptions o;
+    o.max_edge_ratio = options.max_edge_ratio;
     o.target_quality = options.target_min_sj;
     o.max_sweeps = options.max_sweeps;
     o.lp_moves = lp_moves;
@@ -414,6 +415,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         mesh.points = best;
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         HexOptimizationOptions o;
+        o.max_edge_ratio = options.max_edge_ratio;
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         // Untangling and polishing take turns while they gain.
@@ -460,6 +462,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                         released.push_back(v);
                     }
         HexOptimizationOptions o;
+        o.max_edge_ratio = options.max_edge_ratio;
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         UntangleOptions uo;
@@ -578,6 +581,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         double best_ratio = largest_edge_ratio(mesh);
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         HexOptimizationOptions o;
+        o.max_edge_ratio = options.max_edge_ratio;
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         UntangleOptions uo;

@@ -44,7 +44,8 @@ struct ImproveOptions {
     /// for surface nodes), where that lowers the ratio around the node without taking its
     /// worst scaled Jacobian below `target_min_sj` (or the mesh's minimum, if lower). Nearly
     /// collapsed elements have a fine scaled Jacobian and are useless for FE. Up to 10 passes;
-    /// no move lowers the input's minimum scaled Jacobian or inverts an element. 0 (off) or >= 1.
+    /// no move lowers the input's minimum scaled Jacobian or inverts an element. The optimiser's
+    /// moves keep to it too (HexOptimizationOptions::max_edge_ratio). 0 (off) or >= 1.
     double max_edge_ratio = 20.0;
     /// When elements are still inverted after a round (all of the above), or the minimum scaled
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at

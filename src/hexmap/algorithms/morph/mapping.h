@@ -33,8 +33,9 @@ struct MapOptions {
     EncloseOptions enclose_options;
     DisplacementOptions displacement;
     /// Repair of blocks left poor by the mapping: exterior vertices slide on the target, interior
-    /// ones move freely, until every block's scaled Jacobian reaches `repair.target_quality`.
-    HexOptimizationOptions repair{0.2, 200, 0.25};
+    /// ones move freely, until every block's scaled Jacobian reaches `repair.target_quality`;
+    /// no move raises a block's edge ratio above 20 (or above what it was).
+    HexOptimizationOptions repair{0.2, 200, 0.25, 15, false, 20.0};
     /// Without a template surface, registration uses points sampled on the exterior block faces:
     /// this many per face side (>= 2).
     int face_samples = 6;

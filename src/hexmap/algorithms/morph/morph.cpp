@@ -6,7 +6,9 @@
 #include <tbb/parallel_for.h>
 
 #include "hexmap/algorithms/meshing/block_topology.h"
+#include "hexmap/algorithms/quality/quality.h"
 #include "hexmap/core/errors.h"
+#include "hexmap/core/hex.h"
 
 namespace hexmap {
 
@@ -82,15 +84,22 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
                        const std::vector<Hex>* blocks, const MorphOptions& o, const ProgressCallback& progress)
 {
     if (o.levels < 1 || o.iterations < 1 || !(o.step > 0 && o.step <= 1) || o.max_points < 10 ||
-        !(o.initial_width > 0) || !(o.final_width > 0))
-        throw InvalidInput("morph: levels and iterations must be >= 1, step in (0, 1], widths > 0, max_points >= 10");
+        !(o.initial_width > 0) || !(o.final_width > 0) || !(o.sample_spacing >= 0) || o.point_limit < o.max_points)
+        throw InvalidInput("morph: levels and iterations must be >= 1, step in (0, 1], widths > 0, max_points >= 10, "
+                           "sample_spacing >= 0, point_limit >= max_points");
     if (source_points.size() < 4)
         throw InvalidInput("morph: fewer than 4 source points");
     MorphResult r;
     std::vector<Vec3>& source = r.samples;
-    source = strided(source_points, static_cast<size_t>(o.max_points));
     const double diag = target.diagonal();
-    const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(o.max_points));
+    int points = o.max_points;
+    if (o.sample_spacing > 0) {
+        const double spacing = o.sample_spacing * o.final_width * diag;
+        const double fit = area(target.surface()) / (spacing * spacing);
+        points = static_cast<int>(std::clamp(fit, static_cast<double>(o.max_points), static_cast<double>(o.point_limit)));
+    }
+    source = strided(source_points, static_cast<size_t>(points));
+    const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(points));
     const std::vector<Vec3> t_normals = normals_at(t_all, target);
     r.rms_before = two_way_rms(source, target, t_all);
     double block_min = blocks ? min_scaled_jacobian(carried, *blocks) : 1.0;
@@ -99,14 +108,21 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
     const double floor = block_min > 0 ? std::min(o.min_block_quality, 0.5 * block_min) : block_min - 0.1;
 
     const size_t ns = source.size();
+    std::vector<double> block_q; // each carried block's scaled Jacobian
+    if (blocks && o.local_step_control)
+        for (const Hex& h : *blocks)
+            block_q.push_back(hex_scaled_jacobian(hex::corners_of(carried, h)));
+    std::vector<double> carried_step; // this iteration's step of each carried point
+    std::vector<Vec3> trial;
     for (int level = 0; level < o.levels; ++level) {
         const double f = o.levels == 1 ? 1.0 : static_cast<double>(level) / (o.levels - 1);
         const double sigma = diag * o.initial_width * std::pow(o.final_width / o.initial_width, f);
         // Fewer samples at the coarse levels: about the same number within one kernel.
         const double keep = std::pow(o.final_width * diag / sigma, 2.0);
-        const auto m = static_cast<size_t>(std::clamp(keep * o.max_points, 10.0, static_cast<double>(o.max_points)));
+        const auto m = static_cast<size_t>(std::clamp(keep * points, 10.0, static_cast<double>(points)));
         report(progress, MessageKind::info, "morph: level " + std::to_string(level + 1) + "/" + std::to_string(o.levels) +
-                                                ", kernel width " + std::to_string(sigma) + " mm");
+                                                ", kernel width " + std::to_string(sigma) + " mm, " +
+                                                std::to_string(std::min<size_t>(m, source.size())) + " samples");
         for (int it = 0; it < o.iterations; ++it) {
             const std::vector<Vec3> s = strided(source, m);
             const PointIndex si(s);
@@ -131,25 +147,62 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
             std::vector<Vec3> ds(ns), dc(carried.size());
             tbb::parallel_for(size_t(0), ns, [&](size_t i) { ds[i] = field(source[i]); });
             tbb::parallel_for(size_t(0), carried.size(), [&](size_t i) { dc[i] = field(carried[i]); });
-            double step = o.step;
             bool moved = false;
-            for (int attempt = 0; attempt < 5; ++attempt, step *= 0.5) {
-                std::vector<Vec3> c2 = carried;
-                for (size_t i = 0; i < c2.size(); ++i)
-                    c2[i] += step * dc[i];
-                if (blocks) {
-                    const double q = min_scaled_jacobian(c2, *blocks);
-                    if (q < floor) {
-                        ++r.steps_halved;
-                        continue;
+            if (blocks && o.local_step_control) {
+                // Where a block would fall below the floor (and get worse than it is), its
+                // vertices take half the step, again for the blocks still falling, and no step
+                // after four halvings; the rest of the field goes on.
+                carried_step.assign(carried.size(), o.step);
+                for (int attempt = 0; attempt < 12 && !moved; ++attempt) {
+                    trial = carried;
+                    for (size_t i = 0; i < trial.size(); ++i)
+                        trial[i] += carried_step[i] * dc[i];
+                    bool falling = false;
+                    for (size_t b = 0; b < blocks->size(); ++b) {
+                        const Hex& h = (*blocks)[b];
+                        const double q = hex_scaled_jacobian(hex::corners_of(trial, h));
+                        if (q >= floor || q >= block_q[b])
+                            continue;
+                        falling = true;
+                        for (int v : h)
+                            carried_step[v] = carried_step[v] > o.step / 16 ? 0.5 * carried_step[v] : 0.0;
                     }
-                    block_min = q;
+                    if (falling)
+                        ++r.steps_halved;
+                    else
+                        moved = true;
                 }
-                carried = std::move(c2);
-                for (size_t i = 0; i < ns; ++i)
-                    source[i] += step * ds[i];
-                moved = true;
-                break;
+                if (moved) {
+                    // The source samples take the step of their nearest carried point, so that
+                    // the surface and the blocks move together.
+                    const PointIndex ci(carried);
+                    for (size_t i = 0; i < ns; ++i)
+                        source[i] += carried_step[static_cast<size_t>(ci.nearest(source[i]))] * ds[i];
+                    carried = trial;
+                    for (size_t b = 0; b < blocks->size(); ++b)
+                        block_q[b] = hex_scaled_jacobian(hex::corners_of(carried, (*blocks)[b]));
+                    block_min = *std::min_element(block_q.begin(), block_q.end());
+                }
+            } else {
+                // One step for all, halved while the worst block would fall below the floor.
+                double step = o.step;
+                for (int attempt = 0; attempt < 5 && !moved; ++attempt, step *= 0.5) {
+                    std::vector<Vec3> c2 = carried;
+                    for (size_t i = 0; i < c2.size(); ++i)
+                        c2[i] += step * dc[i];
+                    if (blocks) {
+                        const double q = min_scaled_jacobian(c2, *blocks);
+                        if (q < floor) {
+                            ++r.steps_halved;
+                            continue;
+                        }
+                        block_min = q;
+                    }
+                    carried = std::move(c2);
+                    for (size_t i = 0; i < ns; ++i)
+                        source[i] += step * ds[i];
+                    moved = true;
+                }
             }
             if (moved)
                 ++r.iterations;

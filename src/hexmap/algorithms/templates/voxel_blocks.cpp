@@ -365,6 +365,10 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
         mo.initial_width = 3.0 * h / index.diagonal();
         mo.final_width = 0.75 * h / index.diagonal();
         mo.max_points = 6000;
+        // The default templates of every bone were made and checked with one step for all and
+        // these points.
+        mo.local_step_control = false;
+        mo.sample_spacing = 0;
         const MorphResult m = morph_onto(sample_exterior_faces(b, topo, 2), index, b.points, &b.blocks, mo, progress);
         report(progress, MessageKind::info,
                "morph onto the surface: two-way RMS " + std::to_string(m.rms_before) + " -> " +
