@@ -560,6 +560,9 @@ TEST(ImprovementTest, OptimiserMovesKeepTheEdgeRatioLimit)
         const HexOptimizationResult rf = optimize_hexes(free, b.blocks, roles, &idx, o);
         o.max_edge_ratio = 20;
         const HexOptimizationResult rl = optimize_hexes(limited, b.blocks, roles, &idx, o);
+        std::vector<Vec3> again = b.points; // vertices of one colour move in parallel
+        optimize_hexes(again, b.blocks, roles, &idx, o);
+        EXPECT_EQ(again, limited) << "draw " << seed << ": not deterministic";
         const double start = largest_ratio(b.points, b.blocks);
         if (largest_ratio(free, b.blocks) > 20)
             ++above_without;

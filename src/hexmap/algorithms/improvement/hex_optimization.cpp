@@ -174,14 +174,14 @@ public:
 
     // Puts v at x (a surface vertex back onto the surface) and measures the hexes around it;
     // false if that collapses an edge at v or raises the largest edge ratio around v above the
-    // cap (set_cap).
-    bool trial(int v, const Vec3& x, double& energy, double& worst)
+    // cap (edge_ratio_cap; 0: none).
+    bool trial(int v, const Vec3& x, double cap, double& energy, double& worst)
     {
         pts_[v] = role(v) == VertexRole::on_surface ? surface_->closest_point(x).point : x;
         local(v, energy, worst);
         if (min_incident_edge(v) < 0.25 * start_edge_[v])
             return false;
-        return edge_ratio_cap_ <= 0 || edge_ratio_around(v) <= edge_ratio_cap_;
+        return cap <= 0 || edge_ratio_around(v) <= cap;
     }
 
     [[nodiscard]] double edge_ratio_around(int v) const
@@ -192,11 +192,11 @@ public:
         return m;
     }
 
-    // The moves of v that follow may not raise the largest edge ratio around it above the
+    // The moves of v may not raise the largest edge ratio around it above the
     // option or what it is now, whichever is larger.
-    void set_cap(int v)
+    [[nodiscard]] double edge_ratio_cap(int v) const
     {
-        edge_ratio_cap_ = opt_.max_edge_ratio > 0 ? std::max(opt_.max_edge_ratio, edge_ratio_around(v)) : 0.0;
+        return opt_.max_edge_ratio > 0 ? std::max(opt_.max_edge_ratio, edge_ratio_around(v)) : 0.0;
     }
 
     // One attempt to improve vertex v; true if it moved.
@@ -208,7 +208,7 @@ public:
         local(v, e0, w0);
         if (e0 <= 0)
             return false;
-        set_cap(v);
+        const double cap = edge_ratio_cap(v);
         double min_edge = std::numeric_limits<double>::infinity();
         for (int e : incident_[v])
             for (const auto& ed : hex::edges) {
@@ -246,7 +246,7 @@ public:
         for (int tries = 0; tries < 8; ++tries, step *= 0.5) {
             double e1 = 0, w1 = 0;
             // Also refuse moves that collapse an edge at the vertex.
-            if (trial(v, x0 + step * dir, e1, w1) && e1 < e0 && w1 >= w0)
+            if (trial(v, x0 + step * dir, cap, e1, w1) && e1 < e0 && w1 >= w0)
                 return true;
         }
         // The gradient step failed: try the mean of the edge neighbours (for a surface vertex,
@@ -263,7 +263,7 @@ public:
             mean /= count;
             for (double f : {1.0, 0.5, 0.25}) {
                 double e1 = 0, w1 = 0;
-                if (trial(v, x0 + f * (mean - x0), e1, w1) && e1 < e0 && w1 >= w0)
+                if (trial(v, x0 + f * (mean - x0), cap, e1, w1) && e1 < e0 && w1 >= w0)
                     return true;
             }
         }
@@ -291,7 +291,7 @@ public:
         local(v, e0, w0);
         if (w0 >= opt_.target_quality)
             return false;
-        set_cap(v);
+        const double cap = edge_ratio_cap(v);
         const double min_edge = min_incident_edge(v);
         if (!(min_edge > 0) || !std::isfinite(min_edge))
             return false;
@@ -315,7 +315,7 @@ public:
             Vec3 best_x = x0;
             for (const Vec3& d : dirs) {
                 double e1 = 0, w1 = 0;
-                if (trial(v, x0 + step * d, e1, w1) && w1 > best + 1e-9) {
+                if (trial(v, x0 + step * d, cap, e1, w1) && w1 > best + 1e-9) {
                     best = w1;
                     best_x = pts_[v];
                 }
@@ -326,7 +326,7 @@ public:
             }
         }
         pts_[v] = x0;
-        return opt_.lp_moves && lp_move(v, scale);
+        return opt_.lp_moves && lp_move(v, scale, cap);
     }
 
     // The scaled Jacobians of the samples around v that move with it (corners at v or next to
@@ -354,7 +354,7 @@ public:
     // where the worst of the moving samples rises most without more hexes around v inverted.
     // The samples that do not move with v stay as they are, so the worst around v cannot fall.
     // True if v moved.
-    bool lp_move(int v, double scale)
+    bool lp_move(int v, double scale, double cap)
     {
         const Vec3 x0 = pts_[v];
         std::vector<Vec3> dirs;
@@ -420,7 +420,7 @@ public:
         Vec3 best_x = x0;
         for (double f : {1.0, 0.5, 0.25}) {
             double e1 = 0, w1 = 0;
-            if (!trial(v, x0 + f * dx, e1, w1) || inverted_around() > inverted0)
+            if (!trial(v, x0 + f * dx, cap, e1, w1) || inverted_around() > inverted0)
                 continue;
             moving_samples(v, qp);
             const double m1 = *std::min_element(qp.begin(), qp.end());
@@ -569,7 +569,6 @@ private:
     const std::vector<VertexRole>& roles_;
     const SurfaceIndex* surface_;
     HexOptimizationOptions opt_;
-    double edge_ratio_cap_ = 0; // of the vertex being moved, 0: none
     std::vector<std::vector<int>> incident_;
     bool scaled_energy_ = false;
     std::vector<double> start_edge_; // shortest edge at each vertex before optimisation, mm
