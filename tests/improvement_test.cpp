@@ -260,9 +260,7 @@ TEST(ImprovementTest, SurfaceNodesOfStuckElementsAreReleased)
         if ((plate.points[i] - Vec3(4, 4, 1)).norm() < 1e-9)
             top = i;
     ASSERT_GE(top, 0);
-    // Straight through the plate to the bottom face. (Pushed to (4.3, 4.3, 0) instead, it slides
-    // back on the surface since the optimiser's moves keep to the edge-ratio limit.)
-    plate.points[top] = Vec3(4, 4, 0);
+    plate.points[top] = Vec3(4.3, 4.3, 0);
     ASSERT_GT(inverted_count(plate), 0);
     ImproveOptions o;
     o.release_at_most = 0;

@@ -192,11 +192,11 @@ public:
         return m;
     }
 
-    // The moves of v may not raise the largest edge ratio around it above the
-    // option or what it is now, whichever is larger.
-    [[nodiscard]] double edge_ratio_cap(int v) const
+    // The moves of v may not raise the largest edge ratio around it above the option or what it
+    // is now, whichever is larger; no limit while a hex around v is inverted (`worst` <= 0).
+    [[nodiscard]] double edge_ratio_cap(int v, double worst) const
     {
-        return opt_.max_edge_ratio > 0 ? std::max(opt_.max_edge_ratio, edge_ratio_around(v)) : 0.0;
+        return opt_.max_edge_ratio > 0 && worst > 0 ? std::max(opt_.max_edge_ratio, edge_ratio_around(v)) : 0.0;
     }
 
     // One attempt to improve vertex v; true if it moved.
@@ -208,7 +208,7 @@ public:
         local(v, e0, w0);
         if (e0 <= 0)
             return false;
-        const double cap = edge_ratio_cap(v);
+        const double cap = edge_ratio_cap(v, w0);
         double min_edge = std::numeric_limits<double>::infinity();
         for (int e : incident_[v])
             for (const auto& ed : hex::edges) {
@@ -291,7 +291,7 @@ public:
         local(v, e0, w0);
         if (w0 >= opt_.target_quality)
             return false;
-        const double cap = edge_ratio_cap(v);
+        const double cap = edge_ratio_cap(v, w0);
         const double min_edge = min_incident_edge(v);
         if (!(min_edge > 0) || !std::isfinite(min_edge))
             return false;

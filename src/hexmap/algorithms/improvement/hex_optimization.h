@@ -40,10 +40,11 @@ struct HexOptimizationOptions {
     /// program finds (Freitag and Plassmann's local untangling). Off by default: on bones it
     /// untangles some meshes and leaves others worse, so improvement uses it in one last round.
     bool lp_moves = false;
-    /// When > 0 (dimensionless, >= 1), no move of a vertex raises the largest edge ratio of its
-    /// hexes above this or above what it was before the move, whichever is larger: the scaled
-    /// Jacobian does not see an element flattened into a thin slab with square corners, which
-    /// moves that raise the worst corner can make. 0: no such limit.
+    /// When > 0 (dimensionless, >= 1), no move of a vertex none of whose hexes is inverted raises
+    /// the largest edge ratio of its hexes above this or above what it was before the move,
+    /// whichever is larger: the scaled Jacobian does not see an element flattened into a thin
+    /// slab with square corners, which moves that raise the worst corner can make. Around an
+    /// inverted hex untangling comes first. 0: no such limit.
     double max_edge_ratio = 0;
 };
 
