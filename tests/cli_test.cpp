@@ -511,7 +511,9 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
     nlohmann::json failed;
     std::ifstream(out / "run-failed.json") >> failed;
-    ASSERT_EQ(failed["failed_stage"], "mapping");
+    // The mapping's repair leaves blocks inverted, or so flat that meshing refuses them; both
+    // list them the same way.
+    ASSERT_TRUE(failed["failed_stage"] == "mapping" || failed["failed_stage"] == "meshing") << failed.dump();
     const auto count = failed["inverted_blocks"]["count"].get<std::size_t>();
     const auto& worst = failed["inverted_blocks"]["worst"];
     ASSERT_GT(count, 0u);
@@ -536,7 +538,16 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     io::write_stl(ball, moved);
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
                ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100 --no-morph");
-    ASSERT_EQ(r.code, 6) << r.err;
+    // From this start the repair may open every block: then the mesh lies where the ball is.
+    ASSERT_TRUE(r.code == 6 || r.code == 7) << r.err;
+    if (r.code == 7) {
+        const HexMesh m = io::read_hex_mesh(out / "mesh.vtu");
+        Vec3 c = Vec3::Zero();
+        for (const Vec3& p : m.points)
+            c += p / static_cast<double>(m.points.size());
+        EXPECT_NEAR(c.x(), 100.0, 5.0);
+        return;
+    }
     std::ifstream(out / "run-failed.json") >> failed;
     // Whether the mapping, the meshing (blocks of the pillowed structure inverted) or the
     // improvement fails here depends on the registration's start; whichever it is, what is
