@@ -511,8 +511,8 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
     nlohmann::json failed;
     std::ifstream(out / "run-failed.json") >> failed;
-    // The mapping's repair leaves blocks inverted, or so flat that meshing refuses them; both
-    // list them the same way.
+    // Blocks left inverted by the mapping's repair stop the run at mapping, or at meshing after
+    // a warning that they are flat; both list the inverted blocks the same way.
     ASSERT_TRUE(failed["failed_stage"] == "mapping" || failed["failed_stage"] == "meshing") << failed.dump();
     const auto count = failed["inverted_blocks"]["count"].get<std::size_t>();
     const auto& worst = failed["inverted_blocks"]["worst"];

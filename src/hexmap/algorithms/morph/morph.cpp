@@ -84,9 +84,9 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
                        const std::vector<Hex>* blocks, const MorphOptions& o, const ProgressCallback& progress)
 {
     if (o.levels < 1 || o.iterations < 1 || !(o.step > 0 && o.step <= 1) || o.max_points < 10 ||
-        !(o.initial_width > 0) || !(o.final_width > 0) || !(o.sample_spacing >= 0) || o.point_limit < o.max_points)
+        !(o.initial_width > 0) || !(o.final_width > 0) || !(o.sample_spacing >= 0) || (o.sample_spacing > 0 && o.point_limit < o.max_points))
         throw InvalidInput("morph: levels and iterations must be >= 1, step in (0, 1], widths > 0, max_points >= 10, "
-                           "sample_spacing >= 0, point_limit >= max_points");
+                           "sample_spacing >= 0, with sample_spacing point_limit >= max_points");
     if (source_points.size() < 4)
         throw InvalidInput("morph: fewer than 4 source points");
     MorphResult r;
@@ -95,8 +95,9 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
     int points = o.max_points;
     if (o.sample_spacing > 0) {
         const double spacing = o.sample_spacing * o.final_width * diag;
-        const double fit = area(target.surface()) / (spacing * spacing);
-        points = static_cast<int>(std::clamp(fit, static_cast<double>(o.max_points), static_cast<double>(o.point_limit)));
+        const double fit = spacing > 0 ? area(target.surface()) / (spacing * spacing) : 0.0;
+        if (std::isfinite(fit))
+            points = static_cast<int>(std::clamp(fit, static_cast<double>(o.max_points), static_cast<double>(o.point_limit)));
     }
     source = strided(source_points, static_cast<size_t>(points));
     const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(points));
@@ -109,7 +110,8 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
 
     const size_t ns = source.size();
     std::vector<double> block_q; // each carried block's scaled Jacobian
-    if (blocks && o.local_step_control)
+    const bool local = blocks && !blocks->empty() && o.local_step_control;
+    if (local)
         for (const Hex& h : *blocks)
             block_q.push_back(hex_scaled_jacobian(hex::corners_of(carried, h)));
     std::vector<double> carried_step; // this iteration's step of each carried point
@@ -148,7 +150,7 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
             tbb::parallel_for(size_t(0), ns, [&](size_t i) { ds[i] = field(source[i]); });
             tbb::parallel_for(size_t(0), carried.size(), [&](size_t i) { dc[i] = field(carried[i]); });
             bool moved = false;
-            if (blocks && o.local_step_control) {
+            if (local) {
                 // Where a block would fall below the floor (and get worse than it is), its
                 // vertices take half the step, again for the blocks still falling, and no step
                 // after four halvings; the rest of the field goes on.

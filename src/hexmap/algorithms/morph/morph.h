@@ -27,7 +27,7 @@ struct MorphOptions {
     /// kernel is wide) are otherwise pulled by too few points; on a femur, whose final kernel is
     /// some 7 mm wide, `max_points` is already that dense. 0: `max_points`.
     double sample_spacing = 0.7;
-    int point_limit = 8000; ///< >= max_points
+    int point_limit = 8000; ///< >= max_points when sample_spacing > 0
     /// Carried blocks are kept from falling below the smaller of this and half the worst block's
     /// scaled Jacobian at the start (below that start minus 0.1 when it is not positive).
     double min_block_quality = 0.1;
