@@ -94,7 +94,7 @@ def write_cohort(cohort, work, shared):
     right = EXAMPLE / "opensim_mobl_r_index_proximal.stl"
     if cohort == "quick":
         mirror_stl(right, work / "left_index_proximal.stl")
-        rows = [("right_index", str(right), "right"), ("left_index", "left_index_proximal.stl", "left")]
+        rows = [("right_index", str(right), "right", ""), ("left_index", "left_index_proximal.stl", "left", "")]
         meshed, failing = {"right_index", "left_index"}, {}
     else:
         phalanx = shared / "data/anatomy/phalanx/openhands_index_mean_proximal.stl"
@@ -104,14 +104,18 @@ def write_cohort(cohort, work, shared):
                 print(f"{p} is not on this machine (../shared from the repository): skipped")
                 sys.exit(SKIP)
         mirror_stl(phalanx, work / "left_openhands_index_proximal.stl")
-        rows = [("right_index", str(right), "right"),
-                ("left_openhands", "left_openhands_index_proximal.stl", "left"),
-                ("nofit_l1", str(vertebra), "right")]
+        # The phalanx template onto a vertebra: the morph brings it within 3.3% of the vertebra's
+        # size (the default limit is 4%), and the run goes on to a valid mesh that misses the bone
+        # by 2 mm on average; with this subject's own limit of 2% it stops at once, as a subject
+        # that fails must.
+        rows = [("right_index", str(right), "right", ""),
+                ("left_openhands", "left_openhands_index_proximal.stl", "left", ""),
+                ("nofit_l1", str(vertebra), "right", "--max-misfit 2")]
         meshed, failing = {"right_index", "left_openhands"}, {"nofit_l1": 5}
     manifest = work / "manifest.csv"
     with open(manifest, "w") as f:
         f.write("# hexmap cohort: right template, a left subject mirrored by --template-side right\n")
-        f.write("subject,surface,side\n")
+        f.write("subject,surface,side,options\n")
         for r in rows:
             f.write(",".join(r) + "\n")
     return manifest, meshed, failing
