@@ -12,15 +12,26 @@
 //   - the similarity and affine ICP of the mean onto the instance plus the closest point (the
 //     baseline of `hexmap correspondence --baseline`);
 //   - a synthetic pair: the mean and its copy scaled by 1.1 about its centroid (the truth a
-//     similarity; the registration should then be exact: what remains is its own error).
+//     similarity; the registration should then be exact: what remains is its own error);
+//   - what the truth itself allows (fits that use the known correspondence, which no
+//     registration has): the best similarity of the pair (least squares over matching vertices)
+//     plus the closest point; the part of the truth's displacement along the surface that is
+//     left after that similarity (which moving points onto the closest point never recovers);
+//     and the best smooth fields (polynomials of degree 2-4 in the coordinates, least squares
+//     over matching vertices), a limit for any smooth registration.
 // Figures: mean / 95% / max over the template's vertices, and seconds per instance. (The blocks
 // of `run` are mapped by another non-rigid step, morph_onto, and meshed; `hexmap correspondence`
 // measures what `run` gives.)
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include <Eigen/Dense>
 
 #include "hexmap/algorithms/quality/fidelity.h"
 #include "hexmap/algorithms/quality/surface_check.h"
@@ -84,6 +95,82 @@ DistanceStats errors(const std::vector<Vec3>& on_a, const TriangleSurface& a, co
     return distance_stats(std::move(e));
 }
 
+/// The best similarity (least squares over matching points, Umeyama 1991): maps `from` onto `to`.
+Eigen::Matrix4d best_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>& to)
+{
+    Vec3 ca = Vec3::Zero(), cb = Vec3::Zero();
+    for (size_t i = 0; i < from.size(); ++i) {
+        ca += from[i];
+        cb += to[i];
+    }
+    ca /= static_cast<double>(from.size());
+    cb /= static_cast<double>(to.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    double var = 0;
+    for (size_t i = 0; i < from.size(); ++i) {
+        cov += (to[i] - cb) * (from[i] - ca).transpose();
+        var += (from[i] - ca).squaredNorm();
+    }
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Vector3d d(1, 1, (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1);
+    const Eigen::Matrix3d r = svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
+    const double scale = svd.singularValues().dot(d) / var;
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    m.topLeftCorner<3, 3>() = scale * r;
+    m.topRightCorner<3, 1>() = cb - scale * r * ca;
+    return m;
+}
+
+Vec3 apply(const Eigen::Matrix4d& m, const Vec3& p)
+{
+    return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
+}
+
+/// Unit normals at the vertices of `s` (area-weighted triangle normals).
+std::vector<Vec3> vertex_normals(const TriangleSurface& s)
+{
+    std::vector<Vec3> n(s.points.size(), Vec3::Zero());
+    for (int f = 0; f < static_cast<int>(s.triangles.size()); ++f)
+        for (int v : s.triangles[static_cast<size_t>(f)])
+            n[static_cast<size_t>(v)] += triangle_normal(s, f);
+    for (Vec3& x : n)
+        x.normalize();
+    return n;
+}
+
+/// The smooth field of the polynomials of `degree` in the coordinates (about the centroid, over
+/// the largest extent) that best maps `from` onto `to` (least squares): where it puts `from`.
+std::vector<Vec3> best_polynomial_field(const std::vector<Vec3>& from, const std::vector<Vec3>& to, int degree)
+{
+    Vec3 c = Vec3::Zero();
+    for (const Vec3& p : from)
+        c += p;
+    c /= static_cast<double>(from.size());
+    double extent = 0;
+    for (const Vec3& p : from)
+        extent = std::max(extent, (p - c).cwiseAbs().maxCoeff());
+    std::vector<std::array<int, 3>> powers;
+    for (int i = 0; i <= degree; ++i)
+        for (int j = 0; i + j <= degree; ++j)
+            for (int k = 0; i + j + k <= degree; ++k)
+                powers.push_back({i, j, k});
+    Eigen::MatrixXd a(from.size(), powers.size());
+    Eigen::MatrixXd b(from.size(), 3);
+    for (size_t r = 0; r < from.size(); ++r) {
+        const Vec3 x = (from[r] - c) / extent;
+        for (size_t t = 0; t < powers.size(); ++t)
+            a(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(t)) =
+                std::pow(x.x(), powers[t][0]) * std::pow(x.y(), powers[t][1]) * std::pow(x.z(), powers[t][2]);
+        b.row(static_cast<Eigen::Index>(r)) = to[r].transpose();
+    }
+    const Eigen::MatrixXd coef = a.colPivHouseholderQr().solve(b);
+    const Eigen::MatrixXd fit = a * coef;
+    std::vector<Vec3> out(from.size());
+    for (size_t r = 0; r < from.size(); ++r)
+        out[r] = fit.row(static_cast<Eigen::Index>(r)).transpose();
+    return out;
+}
+
 void row(const std::string& what, const DistanceStats& s, double seconds)
 {
     std::printf("  %-58s %6.3f %6.3f %6.3f   %5.2f s\n", what.c_str(), s.mean, s.p95, s.max, seconds);
@@ -144,6 +231,31 @@ int main()
             row(std::string("baseline: ") + (m == RegistrationMode::similarity ? "similarity" : "affine") +
                     " ICP of the mean + closest point",
                 errors(mean.points, mean, bb, inst), since(t0));
+        }
+        // What the truth allows, with the correspondence known.
+        const Eigen::Matrix4d sim = best_similarity(mean.points, inst.points);
+        const SurfaceIndex index(inst);
+        std::vector<Vec3> closest(mean.points.size());
+        for (size_t i = 0; i < mean.points.size(); ++i)
+            closest[i] = index.closest_point(apply(sim, mean.points[i])).point;
+        row("truth: the best similarity + closest point", errors(mean.points, mean, closest, inst), 0);
+        // The truth's displacement left after that similarity, split at the instance's vertex
+        // normals: what lies along the surface no projection recovers.
+        const std::vector<Vec3> normals = vertex_normals(inst);
+        std::vector<double> along, across;
+        for (size_t i = 0; i < mean.points.size(); ++i) {
+            const Vec3 left = inst.points[i] - apply(sim, mean.points[i]);
+            across.push_back(std::abs(left.dot(normals[i])));
+            along.push_back((left - left.dot(normals[i]) * normals[i]).norm());
+        }
+        row("truth: what the similarity leaves, along the surface", distance_stats(std::move(along)), 0);
+        row("truth: what the similarity leaves, across the surface", distance_stats(std::move(across)), 0);
+        for (int degree : {2, 3, 4}) {
+            const std::vector<Vec3> fit = best_polynomial_field(mean.points, inst.points, degree);
+            std::vector<double> e;
+            for (size_t i = 0; i < fit.size(); ++i)
+                e.push_back((fit[i] - inst.points[i]).norm());
+            row("truth: the best polynomial field of degree " + std::to_string(degree), distance_stats(std::move(e)), 0);
         }
     }
     return 0;
