@@ -104,13 +104,12 @@ def write_cohort(cohort, work, shared):
                 print(f"{p} is not on this machine (../shared from the repository): skipped")
                 sys.exit(SKIP)
         mirror_stl(phalanx, work / "left_openhands_index_proximal.stl")
-        # The phalanx template onto a vertebra: the morph brings it within 3.3% of the vertebra's
-        # size (the default limit is 4%), and the run goes on to a valid mesh that misses the bone
-        # by 2 mm on average; with this subject's own limit of 2% it stops at once, as a subject
+        # The phalanx template onto a vertebra: after the morph its surface is still 3.3% of the
+        # vertebra's size from it, over the default limit (2.5%): it stops at once, as a subject
         # that fails must.
         rows = [("right_index", str(right), "right", ""),
                 ("left_openhands", "left_openhands_index_proximal.stl", "left", ""),
-                ("nofit_l1", str(vertebra), "right", "--max-misfit 2")]
+                ("nofit_l1", str(vertebra), "right", "")]
         meshed, failing = {"right_index", "left_openhands"}, {"nofit_l1": 5}
     manifest = work / "manifest.csv"
     with open(manifest, "w") as f:

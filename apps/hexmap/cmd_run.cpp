@@ -76,7 +76,7 @@ struct RunArgs {
     std::string mode = "affine";
     double target_min_sj = 0.5, goal_min_sj = 0.3;
     double goal_fit_mean = 0.1, goal_fit_p99 = 1.0, goal_max_edge_ratio = 20; ///< mm, mm, dimensionless
-    double max_misfit = 4.0; ///< percent of the target's size: the morph residual beyond which a template does not fit
+    double max_misfit = workflow::RunOptions{}.max_misfit_percent; ///< percent of the target's size: the morph residual beyond which a template does not fit
     int improve_rounds = default_improve_rounds();
     bool no_figures = false, force = false, reduced = false, no_morph = false;
     std::string placement = "blocks"; ///< "blocks" or "carried" (NodePlacement)
@@ -227,7 +227,7 @@ void add_run_command(CLI::App& app, const Console& con, std::vector<Command>& ou
     c->add_option("--max-misfit", a->max_misfit,
                   "stop at once when, after registration and morph, the template's surface is still farther than "
                   "this from the target (two-way RMS, percent of the target's size): the template does not fit "
-                  "this bone (good fits: 0.4-1.5%)")
+                  "this bone (good fits: 0.2-1.8%)")
         ->check(CLI::Range(0.01, 1000.0))
         ->capture_default_str();
     c->add_option("--mirror-target", a->mirror,

@@ -49,9 +49,11 @@ struct PipelineOptions {
     double max_residual_fraction = 0.1;
     /// A morph that leaves the template surface this far (two-way RMS, fraction of the target's
     /// diagonal) from the target means a template that does not fit the bone: the chain stops
-    /// at once rather than after minutes of improvement. (Good fits leave 0.4-1.5%: femurs
-    /// 0.4%, phalanges 0.5-0.9%, cervical vertebrae 1.1-1.5%.)
-    double max_morph_residual_fraction = 0.04;
+    /// at once rather than after minutes of improvement. Good fits leave 0.2-1.8% (a template onto
+    /// the other bones of its group: femurs 0.2-0.4%, lumbar vertebrae 0.35-1.3%, cervical
+    /// 0.37-1.42%, phalanges 0.66-1.74%); a phalanx template onto lumbar vertebrae leaves
+    /// 3.2-4.5%.
+    double max_morph_residual_fraction = 0.025;
     /// Mapped blocks with a scaled Jacobian in [-max_block_flatness, 0] are meshed all the same
     /// (the final check on the elements decides); below that the chain stops.
     double max_block_flatness = 0.05;

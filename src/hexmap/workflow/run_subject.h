@@ -46,7 +46,8 @@ struct RunOptions {
     double target_min_sj = 0.5; ///< what improvement aims at
     int improve_rounds = ImproveOptions{}.restarts + 1;
     bool give_up = true;        ///< end improvement early when the first round leaves many inverted
-    double max_misfit_percent = 4.0; ///< PipelineOptions::max_morph_residual_fraction, in percent
+    /// PipelineOptions::max_morph_residual_fraction, in percent
+    double max_misfit_percent = 100 * PipelineOptions{}.max_morph_residual_fraction;
     RunGoals goals;
     bool reduced_integration = false; ///< Abaqus C3D8R (as element_type = c3d8r)
     /// Element formulation of mesh.inp/.feb/.msh; for the quadratic types the boundary mid-edge
