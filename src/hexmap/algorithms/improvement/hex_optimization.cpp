@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "hexmap/algorithms/improvement/linear_program.h"
@@ -21,6 +22,7 @@ namespace {
 struct Samples {
     std::array<double, 9> det{}, q{};
     double mean_edge = 0;
+    double edge_ratio = 0; ///< hex_edge_ratio of the hex (infinite with a collapsed edge)
 };
 
 // For corner k and its m-th neighbour (hex::corner_neighbors[k][m]), the edge (hex::edges)
@@ -49,9 +51,18 @@ Samples samples(const hex::Corners& c)
 {
     // Each edge's length once (the two corners at its ends see the same length).
     std::array<double, 12> el{};
-    for (int e = 0; e < 12; ++e)
+    double longest = 0;
+    for (int e = 0; e < 12; ++e) {
         el[e] = (c[hex::edges[e][1]] - c[hex::edges[e][0]]).norm();
+        longest = std::max(longest, el[e]);
+    }
     Samples s;
+    // As hex_edge_ratio computes it, from the same lengths (a non-finite corner gives a
+    // non-finite length, which counts as collapsed).
+    double shortest = std::numeric_limits<double>::infinity();
+    for (double l : el)
+        shortest = l > collapsed_edge_tolerance * longest ? std::min(shortest, l) : 0.0;
+    s.edge_ratio = shortest > 0 ? longest / shortest : std::numeric_limits<double>::infinity();
     double edge_sum = 0;
     auto put = [&s](int k, const Vec3& a, const Vec3& b, const Vec3& d, double la, double lb, double ld) {
         s.det[k] = a.dot(b.cross(d));
@@ -126,12 +137,17 @@ public:
     // determinant against the cube of the hex's mean edge length (smooth through zero, so an
     // inverted corner is pulled back through a flat one rather than into a collapsed edge);
     // the worst quality is the true scaled Jacobian.
-    void local(int v, double& energy, double& worst) const
+    // With `edge_ratio`, also the largest edge ratio of those hexes (edge_ratio_around).
+    void local(int v, double& energy, double& worst, double* edge_ratio = nullptr) const
     {
         energy = 0;
         worst = 1;
+        if (edge_ratio)
+            *edge_ratio = 1;
         for (int e : incident_[v]) {
             const Samples smp = samples(hex::corners_of(pts_, hexes_[e]));
+            if (edge_ratio)
+                *edge_ratio = std::max(*edge_ratio, smp.edge_ratio);
             const double l3 = std::max(smp.mean_edge * smp.mean_edge * smp.mean_edge, 1e-300);
             for (int k = 0; k < 9; ++k) {
                 // The centre determinant is of summed edge vectors: 64 times a corner's scale.
@@ -178,10 +194,11 @@ public:
     bool trial(int v, const Vec3& x, double cap, double& energy, double& worst)
     {
         pts_[v] = role(v) == VertexRole::on_surface ? surface_->closest_point(x).point : x;
-        local(v, energy, worst);
+        double ratio = 1;
+        local(v, energy, worst, cap > 0 ? &ratio : nullptr);
         if (min_incident_edge(v) < 0.25 * start_edge_[v])
             return false;
-        return cap <= 0 || edge_ratio_around(v) <= cap;
+        return cap <= 0 || ratio <= cap;
     }
 
     [[nodiscard]] double edge_ratio_around(int v) const

@@ -303,7 +303,25 @@ double hex_skew(const hex::Corners& c)
 
 double hex_edge_ratio(const hex::Corners& c)
 {
-    return edge_ratio_of(c, make_frame(c));
+    // What edge_ratio_of(c, make_frame(c)) gives, without the rest of the frame: the optimiser
+    // asks this of every hex around a vertex at every trial move.
+    for (const Vec3& p : c)
+        if (!p.allFinite())
+            return infinity;
+    std::array<double, 12> length{};
+    double longest = 0;
+    for (std::size_t e = 0; e < hex::edges.size(); ++e) {
+        length[e] = (c[hex::edges[e][1]] - c[hex::edges[e][0]]).norm();
+        longest = std::max(longest, length[e]);
+    }
+    const double collapse_length = collapsed_edge_tolerance * longest;
+    double shortest = infinity;
+    for (double l : length) {
+        if (!(l > collapse_length))
+            return infinity;
+        shortest = std::min(shortest, l);
+    }
+    return longest / shortest;
 }
 
 double hex_min_angle(const hex::Corners& c)
