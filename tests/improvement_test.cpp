@@ -107,6 +107,41 @@ TEST(ImprovementTest, OptimiserFreesAStuckVertexByLinearProgramming)
     }
 }
 
+// A tangle that no move opens (one inverted hex whose corners are fixed) beside a jittered
+// box that the optimiser goes on improving: the minimum and the inverted count never change,
+// so the stages stop after their patience. Polishing used to wait three times its patience
+// with a hex inverted (it counted only the minimum) and shuffled the box for nothing.
+TEST(ImprovementTest, PolishingStopsAfterItsPatienceWhenNothingGains)
+{
+    HexMesh box = box_mesh(3, Vec3(0, 0, 0), Vec3(3, 3, 3));
+    test::scramble_interior(box, 11, 0.5);
+    std::vector<Vec3> p = box.points;
+    std::vector<Hex> hexes = box.elements;
+    std::vector<VertexRole> roles(p.size(), VertexRole::free);
+    // The inverted hex, far from the box: a unit cube with its top face pushed through its bottom.
+    const int base = static_cast<int>(p.size());
+    for (const Vec3& c : {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0, 0, -0.5),
+                          Vec3(1, 0, -0.5), Vec3(1, 1, -0.5), Vec3(0, 1, -0.5)}) {
+        p.push_back(c + Vec3(10, 0, 0));
+        roles.push_back(VertexRole::fixed);
+    }
+    hexes.push_back({base, base + 1, base + 2, base + 3, base + 4, base + 5, base + 6, base + 7});
+    ASSERT_LE(hex_scaled_jacobian(hex::corners_of(p, hexes.back())), -0.99);
+    HexOptimizationOptions o;
+    o.target_quality = 0.999; // the box stays below it: its vertices keep moving
+    o.patience = 5;
+    o.max_sweeps = 100;
+    const std::vector<Vec3> start = p;
+    const HexOptimizationResult r = optimize_hexes(p, hexes, roles, nullptr, o);
+    EXPECT_EQ(r.inverted_before, 1);
+    EXPECT_EQ(r.inverted_after, 1);
+    EXPECT_GT(r.moves, 0);
+    // The count of `sweeps`: the first stage stops 3 * patience after its first sweep, with a
+    // hex inverted; polishing, after patience (before this rule: 25 in all).
+    EXPECT_EQ(r.sweeps, 3 * o.patience + o.patience);
+    EXPECT_NE(p, start);
+}
+
 TEST(ImprovementTest, UntanglesATangledMesh)
 {
     // A cube meshed 4x4x4 on the cube's own surface, with interior nodes scrambled: many

@@ -539,6 +539,7 @@ public:
         // target, while the minimum keeps rising (with lp_moves, a vertex that direct search
         // cannot move tries its linear program).
         best_min = m;
+        best_inv = inv;
         best_sweep = 0;
         for (int sweep = 0; sweep < opt_.max_sweeps && any_bad; ++sweep, ++r.sweeps) {
             std::vector<char> did_move(pts_.size(), 0);
@@ -553,11 +554,15 @@ public:
             if (moved == 0)
                 break;
             any_bad = mark_bad();
-            if (m > best_min + 1e-3) {
-                best_min = m;
+            // Gaining is raising the minimum or inverting fewer; `patience` sweeps without either
+            // end it (on a tangle whose worst element stays just below zero, further sweeps
+            // shuffle it for nothing but time).
+            if (m > best_min + 1e-3 || inv < best_inv) {
+                best_min = std::max(best_min, m);
+                best_inv = std::min(best_inv, inv);
                 best_sweep = sweep;
-            } else if (sweep - best_sweep >= (inv == 0 ? 1 : 3) * opt_.patience) {
-                break; // with inverted elements left, three times the patience
+            } else if (sweep - best_sweep >= opt_.patience) {
+                break;
             }
             if (progress && (sweep % 10) == 9)
                 report(progress, MessageKind::info,

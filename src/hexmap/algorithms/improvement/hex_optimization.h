@@ -34,7 +34,9 @@ struct HexOptimizationOptions {
     int max_sweeps = 100;        ///< passes over the vertices still below the target
     /// First trial step, as a fraction of the shortest edge at the vertex.
     double initial_step = 0.25;
-    /// With nothing inverted, stop after this many sweeps without the minimum gaining 1e-3.
+    /// A stage stops after this many sweeps without the minimum gaining 1e-3 or fewer hexes
+    /// inverted (the first stage, with hexes inverted, after three times as many; polishing
+    /// after as many).
     int patience = 15;
     /// In polishing, a vertex that direct search cannot move tries the move that a small linear
     /// program finds (Freitag and Plassmann's local untangling). Off by default: on bones it
