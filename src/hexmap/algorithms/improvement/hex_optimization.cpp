@@ -51,18 +51,10 @@ Samples samples(const hex::Corners& c)
 {
     // Each edge's length once (the two corners at its ends see the same length).
     std::array<double, 12> el{};
-    double longest = 0;
-    for (int e = 0; e < 12; ++e) {
+    for (int e = 0; e < 12; ++e)
         el[e] = (c[hex::edges[e][1]] - c[hex::edges[e][0]]).norm();
-        longest = std::max(longest, el[e]);
-    }
     Samples s;
-    // As hex_edge_ratio computes it, from the same lengths (a non-finite corner gives a
-    // non-finite length, which counts as collapsed).
-    double shortest = std::numeric_limits<double>::infinity();
-    for (double l : el)
-        shortest = l > collapsed_edge_tolerance * longest ? std::min(shortest, l) : 0.0;
-    s.edge_ratio = shortest > 0 ? longest / shortest : std::numeric_limits<double>::infinity();
+    s.edge_ratio = hex_edge_ratio_of_lengths(el);
     double edge_sum = 0;
     auto put = [&s](int k, const Vec3& a, const Vec3& b, const Vec3& d, double la, double lb, double ld) {
         s.det[k] = a.dot(b.cross(d));

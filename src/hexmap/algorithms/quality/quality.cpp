@@ -151,19 +151,6 @@ double skew_of(const HexFrame& f)
     return std::min(skew, 1.0);
 }
 
-double edge_ratio_of(const hex::Corners& c, const HexFrame& f)
-{
-    if (!f.finite || f.collapsed)
-        return infinity;
-    double shortest = infinity, longest = 0;
-    for (const auto& e : hex::edges) {
-        const double l = (c[e[1]] - c[e[0]]).norm();
-        shortest = std::min(shortest, l);
-        longest = std::max(longest, l);
-    }
-    return longest / shortest;
-}
-
 double angle_deg(const Vec3& u, const Vec3& v)
 {
     return std::atan2(u.cross(v).norm(), u.dot(v)) * degrees_per_radian;
@@ -193,7 +180,7 @@ HexQuality quality_of(const hex::Corners& c, const HexFrame& f, const Distortion
     q.jacobian = jacobian_of(f);
     q.volume = f.finite ? volume_of(c) : not_a_number;
     q.skew = skew_of(f);
-    q.edge_ratio = edge_ratio_of(c, f);
+    q.edge_ratio = hex_edge_ratio(c);
     const auto angles = angle_range_of(f);
     q.min_angle = angles[0];
     q.max_angle = angles[1];
@@ -301,27 +288,28 @@ double hex_skew(const hex::Corners& c)
     return skew_of(make_frame(c));
 }
 
-double hex_edge_ratio(const hex::Corners& c)
+double hex_edge_ratio_of_lengths(const std::array<double, 12>& lengths)
 {
-    // What edge_ratio_of(c, make_frame(c)) gives, without the rest of the frame: the optimiser
-    // asks this of every hex around a vertex at every trial move.
-    for (const Vec3& p : c)
-        if (!p.allFinite())
-            return infinity;
-    std::array<double, 12> length{};
+    // A non-finite corner gives a non-finite length, which counts as collapsed (`!(l > x)`).
     double longest = 0;
-    for (std::size_t e = 0; e < hex::edges.size(); ++e) {
-        length[e] = (c[hex::edges[e][1]] - c[hex::edges[e][0]]).norm();
-        longest = std::max(longest, length[e]);
-    }
+    for (double l : lengths)
+        longest = std::max(longest, l);
     const double collapse_length = collapsed_edge_tolerance * longest;
     double shortest = infinity;
-    for (double l : length) {
+    for (double l : lengths) {
         if (!(l > collapse_length))
             return infinity;
         shortest = std::min(shortest, l);
     }
     return longest / shortest;
+}
+
+double hex_edge_ratio(const hex::Corners& c)
+{
+    std::array<double, 12> length{};
+    for (std::size_t e = 0; e < hex::edges.size(); ++e)
+        length[e] = (c[hex::edges[e][1]] - c[hex::edges[e][0]]).norm();
+    return hex_edge_ratio_of_lengths(length);
 }
 
 double hex_min_angle(const hex::Corners& c)

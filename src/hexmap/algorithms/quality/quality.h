@@ -80,6 +80,10 @@ struct DistortionLimits {
 /// \return dimensionless, >= 1; +infinity with a collapsed edge or a non-finite hex.
 [[nodiscard]] double hex_edge_ratio(const hex::Corners& c);
 
+/// \brief hex_edge_ratio from the hex's 12 edge lengths (mm, in hex::edges order), for callers
+/// that have measured them already.
+[[nodiscard]] double hex_edge_ratio_of_lengths(const std::array<double, 12>& lengths);
+
 /// \brief Smallest of the 24 corner edge-pair angles (3 pairs of edges at each of 8 corners).
 /// \param c corners in mm, VTK order.
 /// \return degrees, in [0, 180]; 90 for a box; 0 with a collapsed edge or a non-finite hex.
