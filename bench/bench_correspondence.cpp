@@ -126,18 +126,6 @@ Vec3 apply(const Eigen::Matrix4d& m, const Vec3& p)
     return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
 }
 
-/// Unit normals at the vertices of `s` (area-weighted triangle normals).
-std::vector<Vec3> vertex_normals(const TriangleSurface& s)
-{
-    std::vector<Vec3> n(s.points.size(), Vec3::Zero());
-    for (int f = 0; f < static_cast<int>(s.triangles.size()); ++f)
-        for (int v : s.triangles[static_cast<size_t>(f)])
-            n[static_cast<size_t>(v)] += triangle_normal(s, f);
-    for (Vec3& x : n)
-        x.normalize();
-    return n;
-}
-
 /// The smooth field of the polynomials of `degree` in the coordinates (about the centroid, over
 /// the largest extent) that best maps `from` onto `to` (least squares): where it puts `from`.
 std::vector<Vec3> best_polynomial_field(const std::vector<Vec3>& from, const std::vector<Vec3>& to, int degree)

@@ -498,15 +498,26 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     ASSERT_EQ(r.code, 0) << r.err;
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
                ball.string() + " -o " + out.string() + " --no-figures --keep-failed");
-    // A torus's template does not fit a ball: the run stops at once, saying so.
+    // A torus's template does not fit a ball: the run stops at once, saying so, and that their
+    // surfaces differ in topology.
     ASSERT_EQ(r.code, 5) << r.err;
     EXPECT_NE(r.err.find("does not fit"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("the target's surface has genus 0 and the template's 1"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
-    // Let it go on (--max-misfit) to the mapping, which then fails on inverted blocks (without the
-    // morph, which eases the blocks onto the ball far enough for untangling to open them).
+    {
+        nlohmann::json first;
+        std::ifstream(out / "run-failed.json") >> first;
+        EXPECT_NE(first.value("topology_hint", std::string()).find("genus 0"), std::string::npos) << first.dump();
+    }
+    // Let it go on (--max-misfit) to the mapping, which then fails on inverted blocks: onto a
+    // thin rod, without the morph, which eases the blocks onto a bone far enough for untangling
+    // to open them (onto the ball, or a disc, the vertices' goals on their own side of the
+    // surface now do that too).
+    const fs::path disc = dir_ / "rod.stl";
+    io::write_stl(disc, test::make_ellipsoid(40, 6, 6));
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
-               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --max-misfit 100 --no-morph");
-    ASSERT_EQ(r.code, 6) << r.err;
+               disc.string() + " -o " + out.string() + " --no-figures --keep-failed --max-misfit 100 --no-morph");
+    ASSERT_EQ(r.code, 6) << r.out << r.err;
     EXPECT_NE(r.err.find("inverted"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out / "mesh.vtu"));
     nlohmann::json failed;
@@ -530,15 +541,15 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
         EXPECT_NEAR(hex_scaled_jacobian(hex::corners_of(kept.points, kept.blocks[id])), sj, 1e-9);
         EXPECT_EQ(w["centroid_mm"].size(), 3u);
     }
-    // The ball moved to x = 100 and mirrored across x for mapping: the blocks are reported where
-    // the ball is, not where its mirror image was.
-    TriangleSurface moved = test::make_ellipsoid(40, 40, 40);
+    // The rod moved to x = 100 and mirrored across x for mapping: the blocks are reported where
+    // the rod is, not where its mirror image was.
+    TriangleSurface moved = test::make_ellipsoid(40, 6, 6);
     for (Vec3& p : moved.points)
         p.x() += 100;
-    io::write_stl(ball, moved);
+    io::write_stl(disc, moved);
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
-               ball.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100 --no-morph");
-    // From this start the repair may open every block: then the mesh lies where the ball is.
+               disc.string() + " -o " + out.string() + " --no-figures --keep-failed --force --mirror-target x --max-misfit 100 --no-morph");
+    // From this start the repair may open every block: then the mesh lies where the rod is.
     ASSERT_TRUE(r.code == 6 || r.code == 7) << r.err;
     if (r.code == 7) {
         const HexMesh m = io::read_hex_mesh(out / "mesh.vtu");
@@ -551,7 +562,7 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     std::ifstream(out / "run-failed.json") >> failed;
     // Whether the mapping, the meshing (blocks of the pillowed structure inverted) or the
     // improvement fails here depends on the registration's start; whichever it is, what is
-    // reported lies where the ball is.
+    // reported lies where the rod is.
     const bool at_blocks = failed["failed_stage"] == "mapping" || failed["failed_stage"] == "meshing";
     const auto& listed = at_blocks ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
     ASSERT_FALSE(listed.empty()) << failed.dump();
@@ -687,22 +698,25 @@ TEST_F(CliTest, VoxelBlocksThatCannotBeMadeLeaveNoFile)
     EXPECT_FALSE(fs::exists(out));
 }
 
-// A run whose template cannot take the bone's shape (a torus's template forced onto a ball)
-// exits 6 and leaves no result; run-failed.json says at which stage and where the worst elements
-// or blocks are, and --keep-failed adds what failed under a name that is not a result. (With the
-// morph of today the hole's blocks invert in mapping; with earlier ones the elements stayed
-// inverted after improvement, which gave up after its first round: that path of `run` is now
-// tested in improvement_test only, as no CLI input is known to reach it. The branches for it
-// below keep this test right should the run fail there again.)
+// A run whose template cannot take the bone's shape (a torus's template forced onto a thin rod,
+// without the morph) exits 6 and leaves no result; run-failed.json says at which stage and where
+// the worst elements or blocks are, and --keep-failed adds what failed under a name that is not a
+// result. (Today blocks invert in mapping or in the pillowed structure fitted for meshing; with
+// earlier code the elements stayed inverted after improvement, which gave up after its first
+// round: that path of `run` is now tested in improvement_test only, as no CLI input is known to
+// reach it. The branches for it below keep this test right should the run fail there again. With
+// the morph, and pulls and goals kept to each wall's own side, the torus's template now maps
+// onto a ball, or this rod, without an inverted element.)
 TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
 {
-    const fs::path torus = dir_ / "torus.stl", ball = dir_ / "ball.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
+    const fs::path torus = dir_ / "torus.stl", ball = dir_ / "rod.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
     io::write_stl(torus, test::make_torus(30, 10, 64, 32));
-    io::write_stl(ball, test::make_ellipsoid(40, 40, 40));
-    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 8 -o " + templ.string());
+    io::write_stl(ball, test::make_ellipsoid(40, 6, 6));
+    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 6 --no-pillow -o " + templ.string());
     ASSERT_EQ(r.code, 0) << r.err;
     const std::string run = "run --template " + templ.string() + " --template-surface " + torus.string() +
-                            " --target " + ball.string() + " -o " + out.string() + " --no-figures --max-misfit 100";
+                            " --target " + ball.string() + " -o " + out.string() +
+                            " --no-figures --max-misfit 100 --no-morph";
     r = hexmap(run);
     ASSERT_EQ(r.code, 6) << r.err;
     for (const char* f : {"mesh.vtu", "mesh.inp", "report.json", "report.md", "blocks.vtk", "failed-mesh.vtu",
@@ -711,10 +725,10 @@ TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
     nlohmann::json failed;
     std::ifstream(out / "run-failed.json") >> failed;
     const std::string stage = failed["failed_stage"].get<std::string>();
-    ASSERT_TRUE(stage == "mapping" || stage == "improvement") << failed.dump();
+    ASSERT_TRUE(stage == "mapping" || stage == "meshing" || stage == "improvement") << failed.dump();
     EXPECT_NE(r.err.find("run failed at " + stage), std::string::npos) << r.err;
     const nlohmann::json& worst =
-        stage == "mapping" ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
+        stage != "improvement" ? failed["inverted_blocks"]["worst"] : failed["quality_improved"]["worst"];
     ASSERT_FALSE(worst.empty()) << failed.dump();
     EXPECT_LE(worst[0]["scaled_jacobian"].get<double>(), 0.0);
     EXPECT_EQ(worst[0]["centroid_mm"].size(), 3u);

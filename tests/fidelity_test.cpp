@@ -4,6 +4,7 @@
 
 #include "fixtures.h"
 #include "hexmap/algorithms/quality/fidelity.h"
+#include "hexmap/algorithms/quality/surface_check.h"
 #include "hexmap/algorithms/meshing/meshing.h"
 
 namespace hexmap {
@@ -101,6 +102,66 @@ TEST(Fidelity, NinetyNinePercentByAreaLeavesOutASmallFarPart)
     EXPECT_EQ(f.worst_misses.size(), 1u); // the rest of the surface lies on the mesh
     ASSERT_EQ(f.vertex_distance.size(), q.s.points.size());
     EXPECT_NEAR(f.vertex_distance[static_cast<size_t>(t0)], 1.0, 1e-9);
+}
+
+// The genus counts a surface's handles: a ball 0, a torus 1, a ball and two tori 2 (summed
+// over components); an open surface has none defined.
+TEST(SurfaceGenus, counts_handles_over_components_and_is_undefined_when_open)
+{
+    TriangleSurface ball = test::make_ellipsoid(10, 8, 6);
+    EXPECT_EQ(prepare_surface(ball, "ball").genus, 0);
+    TriangleSurface torus = test::make_torus(30, 10);
+    const SurfaceCheckResult t = prepare_surface(torus, "torus");
+    EXPECT_EQ(t.genus, 1);
+    EXPECT_EQ(t.euler_characteristic, 0);
+    TriangleSurface three = test::make_ellipsoid(10, 8, 6);
+    for (const Vec3& shift : {Vec3(100, 0, 0), Vec3(0, 100, 0)}) {
+        const TriangleSurface tor = test::make_torus(30, 10);
+        const int offset = static_cast<int>(three.points.size());
+        for (const Vec3& p : tor.points)
+            three.points.push_back(p + shift);
+        for (Tri tri : tor.triangles) {
+            for (int& v : tri)
+                v += offset;
+            three.triangles.push_back(tri);
+        }
+    }
+    const SurfaceCheckResult r = prepare_surface(three, "three");
+    EXPECT_EQ(r.components, 3);
+    EXPECT_EQ(r.genus, 2);
+    TriangleSurface open = test::make_torus(30, 10);
+    open.triangles.pop_back();
+    EXPECT_EQ(prepare_surface(open, "open").genus, -1);
+}
+
+// A mesh of the box [0, 4]^3 in 1 mm elements on the surface of the box with a slot cut through
+// its middle (x in [1.2, 2.8], the whole height): the two layers of elements over the slot lie
+// in air, and are counted and listed where they are; on the whole box, none.
+TEST(Fidelity, ElementsInAirAreCountedAndPlaced)
+{
+    const BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4), {5, 5, 5});
+    const HexMesh mesh = mesh_blocks(b, nullptr, {Projection::none}).mesh;
+    ASSERT_EQ(mesh.elements.size(), 64u);
+    TriangleSurface slotted = test::box_surface(Vec3(0, 0, 0), Vec3(1.2, 4, 4));
+    const TriangleSurface right = test::box_surface(Vec3(2.8, 0, 0), Vec3(4, 4, 4));
+    const int offset = static_cast<int>(slotted.points.size());
+    for (const Vec3& p : right.points)
+        slotted.points.push_back(p);
+    for (Tri t : right.triangles) {
+        for (int& v : t)
+            v += offset;
+        slotted.triangles.push_back(t);
+    }
+    const SurfaceFidelity f = surface_fidelity(mesh, SurfaceIndex(slotted));
+    EXPECT_EQ(f.elements_outside, 32); // the 2 x 4 x 4 with centroids at x = 1.5 and 2.5
+    ASSERT_FALSE(f.outside_places.empty());
+    for (const SurfaceMiss& m : f.outside_places) {
+        EXPECT_NEAR(std::abs(m.point.x() - 2.0), 0.5, 1e-9);
+        EXPECT_NEAR(m.distance, 0.3, 1e-9); // from x = 1.5 to the wall at 1.2, or 2.5 to 2.8
+    }
+    const SurfaceFidelity whole = surface_fidelity(mesh, SurfaceIndex(test::box_surface(Vec3(0, 0, 0), Vec3(4, 4, 4))));
+    EXPECT_EQ(whole.elements_outside, 0);
+    EXPECT_TRUE(whole.outside_places.empty());
 }
 
 } // namespace

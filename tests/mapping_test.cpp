@@ -96,6 +96,35 @@ TEST(DisplacementTest, BoxOntoEllipsoid)
     EXPECT_LT(r.max_distance, 1e-3 * diag);
 }
 
+// A block whose underside lies in a notch 1 mm wide, nearer its far wall (the lower bone's top,
+// which faces the block) than its own (the upper bone's underside): its underside's vertices
+// go onto the surface that faces their way, not onto the nearest, where they would turn the
+// block's face against the bone.
+TEST(DisplacementTest, VerticesInANotchGoToTheirOwnWall)
+{
+    TriangleSurface s = test::box_surface(Vec3(-10, -10, -5), Vec3(10, 10, 0));
+    const TriangleSurface upper = test::box_surface(Vec3(-10, -10, 1), Vec3(10, 10, 6));
+    const int offset = static_cast<int>(s.points.size());
+    s.points.insert(s.points.end(), upper.points.begin(), upper.points.end());
+    for (Tri t : upper.triangles) {
+        for (int& v : t)
+            v += offset;
+        s.triangles.push_back(t);
+    }
+    const SurfaceIndex idx(s);
+    for (const bool facing : {true, false}) {
+        BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3(-3, -3, 0.3), Vec3(3, 3, 4));
+        const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+        DisplacementOptions o;
+        o.facing = facing;
+        map_to_surface(b.points, t, idx, o);
+        for (int v = 0; v < 4; ++v) // the underside (VTK order: corners 0-3 at the low z)
+            EXPECT_NEAR(b.points[static_cast<size_t>(v)].z(), facing ? 1.0 : 0.0, 1e-9) << "facing " << facing;
+        for (int v = 4; v < 8; ++v) // the top: onto the upper bone's top
+            EXPECT_NEAR(b.points[static_cast<size_t>(v)].z(), 6.0, 1e-9) << "facing " << facing;
+    }
+}
+
 // A pillowed box whose exterior goes far inward (its corners by more than the layer's
 // thickness) onto a ball: spread smoothly from the outer vertices, the layer's inner vertices
 // lag behind, and the layer folds (48 blocks inverted) or collapses; refitted, the layer is as

@@ -84,5 +84,45 @@ TEST(SpatialTest, LineHitBothDirections)
     EXPECT_FALSE(idx.nearest_line_hit(Vec3(12, 0, 0), Vec3(1, 0, 0), 1.0));
 }
 
+// The two walls of a notch 1 mm wide: two boxes, one under z = 0 and one above z = 1, whose
+// faces at z = 0 (normal +z) and z = 1 (normal -z) face each other. A node just under the
+// upper box's wall (at z = 0.9, its outward normal -z) is closest to that wall; one that the
+// blocks put at z = 0.2 with the same normal is closest to the lower box's wall, which faces the
+// other way: its own side is still the upper wall.
+TEST(SpatialTest, ClosestPointFacingKeepsToTheNodesSideOfANotch)
+{
+    TriangleSurface s = test::box_surface(Vec3(0, 0, -5), Vec3(10, 10, 0));
+    const TriangleSurface upper = test::box_surface(Vec3(0, 0, 1), Vec3(10, 10, 6));
+    const int offset = static_cast<int>(s.points.size());
+    s.points.insert(s.points.end(), upper.points.begin(), upper.points.end());
+    for (Tri t : upper.triangles) {
+        for (int& v : t)
+            v += offset;
+        s.triangles.push_back(t);
+    }
+    const SurfaceIndex idx(s);
+    const Vec3 q(5, 5, 0.2), down(0, 0, -1);
+    EXPECT_NEAR(idx.closest_point(q).point.z(), 0.0, 1e-12); // the lower box's top, facing +z
+    const auto facing = idx.closest_point_facing(q, down);
+    ASSERT_TRUE(facing);
+    EXPECT_NEAR(facing->point.z(), 1.0, 1e-12); // the upper box's bottom, facing -z
+    EXPECT_NEAR(facing->distance, 0.8, 1e-12);
+    EXPECT_GT(idx.triangle_unit_normal(facing->triangle).dot(down), 0.99);
+    // Facing +z: the lower wall, as the plain closest point.
+    const auto up = idx.closest_point_facing(q, -down);
+    ASSERT_TRUE(up);
+    EXPECT_NEAR(up->point.z(), 0.0, 1e-12);
+    // A zero direction gives the plain closest point; a cone no triangle is in, nothing.
+    EXPECT_NEAR(idx.closest_point_facing(q, Vec3::Zero())->point.z(), 0.0, 1e-12);
+    EXPECT_FALSE(idx.closest_point_facing(q, down, 1.0));
+    // Along the line, only the facing wall counts with `facing`.
+    const auto any = idx.nearest_line_hit(q, down, 10);
+    ASSERT_TRUE(any);
+    EXPECT_NEAR(any->point.z(), 0.0, 1e-12);
+    const auto own = idx.nearest_line_hit(q, down, 10, true);
+    ASSERT_TRUE(own);
+    EXPECT_NEAR(own->point.z(), 1.0, 1e-12);
+}
+
 } // namespace
 } // namespace hexmap

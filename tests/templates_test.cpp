@@ -429,6 +429,45 @@ TEST(MorphTest, ShortTemplateGrowsIntoTheLongerBone)
     EXPECT_GT(reach, 21.0) << "the template's end reached x = " << reach << " of the bone's 25";
 }
 
+// The walls of a narrow notch: two pancakes 1 mm apart in the template, 3 mm apart in the bone
+// (the upper one 2 mm higher). The closest point of the upper pancake's underside is the lower
+// one's top, which faces the other way: pulled there, the underside sinks while the top rises
+// and the upper pancake is squashed. With the template's normals, each sample is pulled only
+// to surface facing its way, and the upper pancake moves up whole.
+TEST(MorphTest, NotchWallsAreNotPulledOntoEachOther)
+{
+    auto pancakes = [](double upper_z) {
+        TriangleSurface s = test::make_ellipsoid(10, 10, 2.5, 24, 48, Vec3(0, 0, -3));
+        const TriangleSurface up = test::make_ellipsoid(10, 10, 2.5, 24, 48, Vec3(0, 0, upper_z));
+        const int offset = static_cast<int>(s.points.size());
+        s.points.insert(s.points.end(), up.points.begin(), up.points.end());
+        for (Tri t : up.triangles) {
+            for (int& v : t)
+                v += offset;
+            s.triangles.push_back(t);
+        }
+        return s;
+    };
+    const TriangleSurface source = pancakes(3), target = pancakes(8); // gaps of 1 and 6 mm
+    const SurfaceIndex index(target);
+    const std::vector<Vec3> start = {Vec3(0, 0, 1.0), Vec3(0, 0, 5.0)}; // in the upper pancake, near its under- and upper side
+    std::vector<Vec3> with = start, without = start;
+    morph_onto(source.points, index, with, nullptr, {}, {}, vertex_normals(source));
+    morph_onto(source.points, index, without, nullptr);
+    // The upper pancake moves up (by 5 mm), both sides with it; without the normals its underside
+    // lags, pulled down onto the lower pancake.
+    std::printf("[ NOTCH    ] upper pancake's underside / top moved up %.2f / %.2f mm with the normals, "
+                "%.2f / %.2f mm without (the bone: 5)\n",
+                with[0].z() - start[0].z(), with[1].z() - start[1].z(), without[0].z() - start[0].z(),
+                without[1].z() - start[1].z());
+    EXPECT_GT(with[0].z() - start[0].z(), 4.5);
+    EXPECT_LT(with[0].z() - start[0].z(), 6.5);
+    EXPECT_NEAR(with[1].z() - start[1].z(), 5.0, 0.5);
+    EXPECT_LT(without[0].z() - start[0].z(), 4.0);
+    EXPECT_THROW(morph_onto(source.points, index, with, nullptr, {}, {}, std::vector<Vec3>(3, Vec3::UnitZ())),
+                 InvalidInput);
+}
+
 TEST(MorphTest, RejectsBadOptions)
 {
     const TriangleSurface s = test::make_ellipsoid(20, 20, 20);

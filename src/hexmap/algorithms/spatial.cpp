@@ -302,24 +302,31 @@ Vec3 SurfaceIndex::triangle_unit_normal(int f) const
     return l > 0 ? Vec3(n / l) : Vec3::Zero();
 }
 
-ClosestPoint SurfaceIndex::closest_point(const Vec3& q) const
+namespace {
+
+// Depth-first search of the hierarchy, nearer child first, pruned by the best distance so far;
+// only triangles for which `admit(f)` holds count. best.triangle stays -1 when none does.
+template <class Admit>
+ClosestPoint search_closest(const std::vector<Node>& nodes, const std::vector<int>& order,
+                            const TriangleSurface& surface, const Vec3& q, Admit&& admit)
 {
-    const Impl& m = *impl_;
     ClosestPoint best;
     double best_d2 = std::numeric_limits<double>::infinity();
     std::array<int, 128> stack{};
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
-        const Node& n = m.nodes[stack[--top]];
+        const Node& n = nodes[stack[--top]];
         if (box_squared_distance(n.box, q) >= best_d2)
             continue;
         if (n.left < 0) {
             for (int i = n.begin; i < n.end; ++i) {
-                const int f = m.order[i];
-                const Tri& t = m.surface.triangles[f];
-                const Vec3 c = closest_point_on_triangle(q, m.surface.points[t[0]], m.surface.points[t[1]],
-                                                         m.surface.points[t[2]]);
+                const int f = order[i];
+                if (!admit(f))
+                    continue;
+                const Tri& t = surface.triangles[f];
+                const Vec3 c = closest_point_on_triangle(q, surface.points[t[0]], surface.points[t[1]],
+                                                         surface.points[t[2]]);
                 const double d2 = (c - q).squaredNorm();
                 if (d2 < best_d2) {
                     best_d2 = d2;
@@ -329,8 +336,8 @@ ClosestPoint SurfaceIndex::closest_point(const Vec3& q) const
             }
             continue;
         }
-        const double dl = box_squared_distance(m.nodes[n.left].box, q);
-        const double dr = box_squared_distance(m.nodes[n.right].box, q);
+        const double dl = box_squared_distance(nodes[n.left].box, q);
+        const double dr = box_squared_distance(nodes[n.right].box, q);
         // Push the farther child first so the nearer is searched first.
         if (dl < dr) {
             stack[top++] = n.right;
@@ -340,11 +347,38 @@ ClosestPoint SurfaceIndex::closest_point(const Vec3& q) const
             stack[top++] = n.right;
         }
     }
-    best.distance = std::sqrt(best_d2);
+    best.distance = best.triangle >= 0 ? std::sqrt(best_d2) : std::numeric_limits<double>::infinity();
     return best;
 }
 
-std::optional<RayHit> SurfaceIndex::nearest_line_hit(const Vec3& origin, const Vec3& direction, double max_t) const
+} // namespace
+
+ClosestPoint SurfaceIndex::closest_point(const Vec3& q) const
+{
+    const Impl& m = *impl_;
+    return search_closest(m.nodes, m.order, m.surface, q, [](int) { return true; });
+}
+
+std::optional<ClosestPoint> SurfaceIndex::closest_point_facing(const Vec3& q, const Vec3& direction,
+                                                               double min_cos) const
+{
+    const Impl& m = *impl_;
+    const double l = direction.norm();
+    if (!(l > 0))
+        return closest_point(q);
+    const Vec3 d = direction / l;
+    const ClosestPoint cp = search_closest(m.nodes, m.order, m.surface, q, [&](int f) {
+        const Vec3 n = triangle_normal(m.surface, f);
+        const double nl = n.norm();
+        return nl > 0 && n.dot(d) > min_cos * nl;
+    });
+    if (cp.triangle < 0)
+        return std::nullopt;
+    return cp;
+}
+
+std::optional<RayHit> SurfaceIndex::nearest_line_hit(const Vec3& origin, const Vec3& direction, double max_t,
+                                                    bool facing) const
 {
     const Impl& m = *impl_;
     std::optional<RayHit> best;
@@ -360,6 +394,8 @@ std::optional<RayHit> SurfaceIndex::nearest_line_hit(const Vec3& origin, const V
             for (int i = n.begin; i < n.end; ++i) {
                 const int f = m.order[i];
                 const Tri& t = m.surface.triangles[f];
+                if (facing && triangle_normal(m.surface, f).dot(direction) <= 0)
+                    continue;
                 double tt = 0;
                 if (line_triangle(origin, direction, m.surface.points[t[0]], m.surface.points[t[1]],
                                   m.surface.points[t[2]], tt) &&

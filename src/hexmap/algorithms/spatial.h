@@ -66,10 +66,20 @@ public:
     /// Closest point on the surface to `q`.
     [[nodiscard]] ClosestPoint closest_point(const Vec3& q) const;
 
+    /// Closest point to `q` among the triangles that face `direction`: whose unit normal n has
+    /// n . direction / |direction| > `min_cos`. The side of a thin wall or of a narrow notch that a
+    /// node belongs to faces the way the node's own outward normal does; the plain closest point
+    /// may lie on the other side. Nothing when no triangle faces that way; the plain closest point
+    /// when `direction` is zero.
+    [[nodiscard]] std::optional<ClosestPoint> closest_point_facing(const Vec3& q, const Vec3& direction,
+                                                                   double min_cos = 0.0) const;
+
     /// The hit of the line `origin + t * direction` with the smallest |t| <= `max_t`, looking both
-    /// ways along the line; nothing when no triangle is hit within that range.
+    /// ways along the line; nothing when no triangle is hit within that range. With `facing`,
+    /// only triangles whose normal points the way of `direction` count (the near side of a wall
+    /// for a node whose outward normal is `direction`).
     [[nodiscard]] std::optional<RayHit> nearest_line_hit(const Vec3& origin, const Vec3& direction,
-                                                         double max_t) const;
+                                                         double max_t, bool facing = false) const;
 
     /// Generalised winding number of the surface at `q`: about 1 inside, 0 outside a closed
     /// outward-oriented surface, smoothly in between near holes. Far clusters of triangles are

@@ -20,6 +20,21 @@ double area(const TriangleSurface& s)
     return a;
 }
 
+std::vector<Vec3> vertex_normals(const TriangleSurface& s)
+{
+    std::vector<Vec3> n(s.points.size(), Vec3::Zero());
+    for (int f = 0; f < static_cast<int>(s.triangles.size()); ++f) {
+        const Vec3 a = triangle_normal(s, f); // twice the area in length
+        for (int v : s.triangles[f])
+            n[static_cast<size_t>(v)] += a;
+    }
+    for (Vec3& v : n) {
+        const double l = v.norm();
+        v = l > 0 ? Vec3(v / l) : Vec3::Zero();
+    }
+    return n;
+}
+
 Vec3 area_centroid(const TriangleSurface& s)
 {
     Vec3 c = Vec3::Zero();

@@ -28,6 +28,10 @@ inline Vec3 triangle_normal(const TriangleSurface& s, int f)
 /// Signed enclosed volume in mm^3 (positive for a closed surface with outward normals).
 double signed_volume(const TriangleSurface& s);
 
+/// Unit normal at every point: the area-weighted mean of its triangles' normals (zero for a
+/// point in no triangle or where they cancel).
+std::vector<Vec3> vertex_normals(const TriangleSurface& s);
+
 /// Surface area in mm^2.
 double area(const TriangleSurface& s);
 

@@ -60,6 +60,7 @@ TriangleSurface load_surface(const fs::path& p, const ProgressCallback& progress
                 {"boundary_edges", check.boundary_edges},
                 {"non_manifold_edges", check.non_manifold_edges},
                 {"components", check.components},
+                {"genus", check.genus},
                 {"triangles_flipped", check.triangles_flipped},
                 {"volume_mm3", check.signed_volume},
                 {"diagonal_mm", check.diagonal}};
@@ -198,6 +199,9 @@ json fidelity_json(const SurfaceFidelity& f)
     json w = json::array();
     for (const SurfaceMiss& m : f.worst_misses)
         w.push_back({{"distance_mm", m.distance}, {"point_mm", {m.point.x(), m.point.y(), m.point.z()}}});
+    json o = json::array();
+    for (const SurfaceMiss& m : f.outside_places)
+        o.push_back({{"depth_mm", m.distance}, {"point_mm", {m.point.x(), m.point.y(), m.point.z()}}});
     return {{"mesh_to_surface", d(f.mesh_to_surface)},
             {"surface_to_mesh", d(f.surface_to_mesh)},
             {"surface_to_mesh_by_area",
@@ -205,7 +209,9 @@ json fidelity_json(const SurfaceFidelity& f)
             {"mesh_volume_mm3", f.mesh_volume},
             {"surface_volume_mm3", f.surface_volume},
             {"volume_ratio", f.volume_ratio},
-            {"worst_misses", w}};
+            {"worst_misses", w},
+            {"elements_outside", f.elements_outside},
+            {"outside_places", o}};
 }
 
 std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,
@@ -273,6 +279,7 @@ std::string quality_table(const std::vector<std::string>& names, const std::vect
         row("surface to mesh by area mean (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh_by_area.mean; }, "%.4f"); });
         row("surface to mesh by area 99% (mm)", [&](size_t i) { return fd(i, [](auto& s) { return s.surface_to_mesh_by_area.p99; }, "%.4f"); });
         row("volume ratio mesh / surface", [&](size_t i) { return fd(i, [](auto& s) { return s.volume_ratio; }, "%.4f"); });
+        row("elements outside the bone", [&](size_t i) { return fd(i, [](auto& s) { return double(s.elements_outside); }, "%.0f"); });
     }
     return o.str();
 }

@@ -112,6 +112,30 @@ std::vector<std::string> judge(const PipelineResult& r, const RunGoals& g)
     return missed;
 }
 
+/// What the surfaces' topology says when a run falls short: a template whose surface has more
+/// or fewer handles (genus: tunnels through the bone, a foramen or a gap a segmentation left or
+/// closed) than the target's has blocks across air or none in bone where they differ, which no
+/// projection or optimisation undoes. Empty when the genera agree or are unknown (an open
+/// surface). `fidelity` (may be null) adds where the mesh fills air.
+std::string topology_hint(int template_genus, int target_genus, const SurfaceFidelity* fidelity)
+{
+    if (template_genus < 0 || target_genus < 0 || template_genus == target_genus)
+        return {};
+    std::string h = "the target's surface has genus " + std::to_string(target_genus) + " and the template's " +
+                    std::to_string(template_genus) +
+                    " (handles: tunnels through the bone such as a vertebral or transverse foramen, or a gap a "
+                    "segmentation opened or closed); where one has a tunnel the other lacks, the blocks bridge air "
+                    "or leave bone out and the elements there are squeezed";
+    if (fidelity && fidelity->elements_outside > 0 && !fidelity->outside_places.empty()) {
+        const Vec3& p = fidelity->outside_places.front().point;
+        char text[200];
+        std::snprintf(text, sizeof text, "; %d element(s) lie outside the bone, the deepest at (%.1f, %.1f, %.1f) mm",
+                      fidelity->elements_outside, p.x(), p.y(), p.z());
+        h += text;
+    }
+    return h + "; a template made from a bone of genus " + std::to_string(target_genus) + " fits it";
+}
+
 std::string markdown_report(const RunOptions& a, const PipelineResult& r, const std::vector<std::string>& missed)
 {
     std::ostringstream o;
@@ -144,6 +168,17 @@ std::string markdown_report(const RunOptions& a, const PipelineResult& r, const 
     for (const SurfaceMiss& m : r.fidelity.worst_misses) {
         char line[160];
         std::snprintf(line, sizeof line, "- %.3f mm at (%.1f, %.1f, %.1f)\n", m.distance, m.point.x(), m.point.y(),
+                      m.point.z());
+        o << line;
+    }
+    o << "\n## Elements outside the bone (air the mesh fills)\n\n";
+    if (r.fidelity.outside_places.empty())
+        o << "- none\n";
+    else
+        o << "- " << r.fidelity.elements_outside << " element(s); the deepest places:\n";
+    for (const SurfaceMiss& m : r.fidelity.outside_places) {
+        char line[160];
+        std::snprintf(line, sizeof line, "- %.3f mm deep at (%.1f, %.1f, %.1f)\n", m.distance, m.point.x(), m.point.y(),
                       m.point.z());
         o << line;
     }
@@ -409,6 +444,14 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
             } catch (const InvalidInput&) {
             }
         }
+        if (stage != "read") {
+            const std::string h = topology_hint(rep["template_surface"].value("genus", -1),
+                                                rep["target"].value("genus", -1), nullptr);
+            if (!h.empty()) {
+                out.hints.push_back(h);
+                j["topology_hint"] = h;
+            }
+        }
         write_json(a.outdir / "run-failed.json", j);
         out.written = {a.outdir / "run-failed.json"};
         out.message = why + " (" + (kept.empty() ? "nothing written but " + (a.outdir / "run-failed.json").string()
@@ -497,6 +540,16 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
                                             "side's bone, mirror it with --mirror-target ") +
                                 axis_names[axis]);
     }
+
+    if (!out.missed.empty()) {
+        const std::string h = topology_hint(rep["template_surface"].value("genus", -1),
+                                            rep["target"].value("genus", -1), &r.fidelity);
+        if (!h.empty())
+            out.hints.push_back(h);
+    }
+    rep["topology"] = {{"template_surface_genus", rep["template_surface"].value("genus", -1)},
+                       {"target_genus", rep["target"].value("genus", -1)}};
+    rep["hints"] = out.hints;
 
     const auto& reg = r.map.registration;
     rep["mirror_target"] = a.mirror_axis < 0 ? json(nullptr) : json(axis_names[a.mirror_axis]);
@@ -601,6 +654,11 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
     {
         std::ofstream md(stage_dir / "report.md");
         md << markdown_report(a, r, out.missed);
+        if (!out.hints.empty()) {
+            md << "\n## Hints\n\n";
+            for (const std::string& h : out.hints)
+                md << "- " << h << "\n";
+        }
         if (!md)
             throw IoError((stage_dir / "report.md").string() + ": cannot write");
     }

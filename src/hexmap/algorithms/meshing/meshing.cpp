@@ -269,6 +269,10 @@ MeshingResult mesh_blocks(const BlockStructure& blocks, const SurfaceIndex* surf
             if (auto hit = surface->nearest_line_hit(p, normal, reach);
                 hit && surface->triangle_unit_normal(hit->triangle).dot(normal) > 0)
                 return hit->point;
+            // No such hit (a notch narrower than the blocks, the node over its far wall): the
+            // closest point that faces the right way, on the node's own side.
+            if (auto facing = surface->closest_point_facing(p, normal))
+                return facing->point;
         }
         return cp.point;
     };

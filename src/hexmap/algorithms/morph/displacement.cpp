@@ -25,10 +25,16 @@ DisplacementResult map_to_surface(std::vector<Vec3>& points, const HexTopology& 
             const ClosestPoint cp = surface.closest_point(x);
             Vec3 y = cp.point;
             if (normals[v].squaredNorm() > 0) {
+                // Only surface that faces the way the vertex's own normal does: the far wall of
+                // a notch or of a plate thinner than the blocks faces the other way, and a vertex
+                // put there turns its block faces inside out against the bone.
                 const double limit = options.max_hit_ratio * cp.distance + slack;
-                if (auto hit = surface.nearest_line_hit(x, normals[v], limit)) {
+                if (auto hit = surface.nearest_line_hit(x, normals[v], limit, options.facing)) {
                     y = hit->point;
                     ++hits;
+                } else if (options.facing && surface.triangle_unit_normal(cp.triangle).dot(normals[v]) <= 0) {
+                    if (auto facing = surface.closest_point_facing(x, normals[v]))
+                        y = facing->point;
                 }
             }
             points[v] = i == n ? y : Vec3(x + w * (y - x));

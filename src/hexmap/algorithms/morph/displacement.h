@@ -19,6 +19,9 @@ struct DisplacementOptions {
     /// Along the normal, a hit farther than this multiple of the closest-point distance (plus
     /// 1% of the diagonal) is not trusted and the closest point is taken instead.
     double max_hit_ratio = 3.0;
+    /// Goals only on surface facing the way of the vertex's normal (the near side of a notch or
+    /// a thin plate; the closest such point when the normal finds none); false: any surface.
+    bool facing = true;
 };
 
 /// Outcome of map_to_surface.

@@ -158,7 +158,10 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
         std::vector<Vec3> source(template_surface->points.size());
         for (size_t i = 0; i < source.size(); ++i)
             source[i] = r.registration.transform.apply(template_surface->points[i]);
-        r.morph = morph_onto(source, target_index, pts, &blocks.blocks, options.morph_options, progress);
+        // The template surface's own normals, as registration turned it: they keep each sample's
+        // pull to the target's surface on its side.
+        const std::vector<Vec3> normals = vertex_normals(transformed(*template_surface, r.registration.transform));
+        r.morph = morph_onto(source, target_index, pts, &blocks.blocks, options.morph_options, progress, normals);
         report(progress, MessageKind::info, "morph: two-way RMS " + std::to_string(r.morph.rms_before) + " -> " +
                                                 std::to_string(r.morph.rms_after) + " mm, worst block " +
                                                 std::to_string(r.morph.min_block_quality) + ", " +

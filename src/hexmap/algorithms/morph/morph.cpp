@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <tbb/parallel_for.h>
 
@@ -58,17 +59,40 @@ std::vector<Vec3> normals_at(const std::vector<Vec3>& t, const SurfaceIndex& tar
 /// between sparse samples of one curved surface they would be as large as the surface's sag over
 /// the spacing, and would drag the template off a target it already lies on. Only their normal
 /// part says how far apart the surfaces are; the tangential part is the spacing of the points.
-std::vector<Vec3> pulls(const std::vector<Vec3>& s, const PointIndex& si, const SurfaceIndex& target,
-                        const std::vector<Vec3>& t, const std::vector<Vec3>& tn, const std::vector<Vec3>& dense,
-                        const PointIndex& di)
+std::vector<Vec3> pulls(const std::vector<Vec3>& s, const std::vector<Vec3>& sn, const PointIndex& si,
+                        const SurfaceIndex& target, const std::vector<Vec3>& t, const std::vector<Vec3>& tn,
+                        const std::vector<Vec3>& dense, const std::vector<Vec3>& dense_n, const PointIndex& di)
 {
     std::vector<Vec3> forward(s.size());
-    tbb::parallel_for(size_t(0), s.size(), [&](size_t j) { forward[j] = target.closest_point(s[j]).point - s[j]; });
+    tbb::parallel_for(size_t(0), s.size(), [&](size_t j) {
+        std::optional<ClosestPoint> cp;
+        if (!sn.empty())
+            cp = target.closest_point_facing(s[j], sn[j]);
+        forward[j] = (cp ? cp->point : target.closest_point(s[j]).point) - s[j];
+    });
     std::vector<Vec3> back(s.size(), Vec3::Zero());
     std::vector<int> count(s.size(), 0);
+    // With normals, the nearest points on the target point's side: of the few nearest, the first
+    // whose normal is within 90 degrees of its own (none: it pulls nothing). The nearest alone
+    // may lie across a thin wall or a narrow notch.
+    auto nearest_facing = [](const PointIndex& index, const std::vector<Vec3>& normals, const Vec3& q,
+                             const Vec3& n) -> long {
+        if (normals.empty())
+            return index.nearest(q);
+        for (const auto& [i, d2] : index.nearest_k(q, 8))
+            if (normals[i].dot(n) > 0)
+                return static_cast<long>(i);
+        return -1;
+    };
     for (size_t l = 0; l < t.size(); ++l) {
-        const Vec3& p = dense[static_cast<size_t>(di.nearest(t[l]))];
-        const auto j = static_cast<size_t>(si.nearest(p));
+        const long kk = nearest_facing(di, dense_n, t[l], tn[l]);
+        if (kk < 0)
+            continue;
+        const Vec3& p = dense[static_cast<size_t>(kk)];
+        const long jj = nearest_facing(si, sn, p, tn[l]);
+        if (jj < 0)
+            continue;
+        const auto j = static_cast<size_t>(jj);
         back[j] += (t[l] - p).dot(tn[l]) * tn[l];
         ++count[j];
     }
@@ -81,8 +105,11 @@ std::vector<Vec3> pulls(const std::vector<Vec3>& s, const PointIndex& si, const 
 } // namespace
 
 MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceIndex& target, std::vector<Vec3>& carried,
-                       const std::vector<Hex>* blocks, const MorphOptions& o, const ProgressCallback& progress)
+                       const std::vector<Hex>* blocks, const MorphOptions& o, const ProgressCallback& progress,
+                       const std::vector<Vec3>& source_normals)
 {
+    if (!source_normals.empty() && source_normals.size() != source_points.size())
+        throw InvalidInput("morph: source_normals needs one normal per source point, or none");
     if (o.levels < 1 || o.iterations < 1 || !(o.step > 0 && o.step <= 1) || o.max_points < 10 ||
         !(o.initial_width > 0) || !(o.final_width > 0) || !(o.sample_spacing >= 0) || (o.sample_spacing > 0 && o.point_limit < o.max_points))
         throw InvalidInput("morph: levels and iterations must be >= 1, step in (0, 1], widths > 0, max_points >= 10, "
@@ -100,6 +127,7 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
             points = static_cast<int>(std::clamp(fit, static_cast<double>(o.max_points), static_cast<double>(o.point_limit)));
     }
     source = strided(source_points, static_cast<size_t>(points));
+    const std::vector<Vec3> source_n = strided(source_normals, static_cast<size_t>(points));
     const std::vector<Vec3> t_all = strided(target.surface().points, static_cast<size_t>(points));
     const std::vector<Vec3> t_normals = normals_at(t_all, target);
     r.rms_before = two_way_rms(source, target, t_all);
@@ -127,9 +155,10 @@ MorphResult morph_onto(const std::vector<Vec3>& source_points, const SurfaceInde
                                                 std::to_string(std::min<size_t>(m, source.size())) + " samples");
         for (int it = 0; it < o.iterations; ++it) {
             const std::vector<Vec3> s = strided(source, m);
+            const std::vector<Vec3> sn = strided(source_n, m);
             const PointIndex si(s);
             const PointIndex di(source);
-            const std::vector<Vec3> pull = pulls(s, si, target, t_all, t_normals, source, di);
+            const std::vector<Vec3> pull = pulls(s, sn, si, target, t_all, t_normals, source, source_n, di);
             const double radius = 3.0 * sigma, inv = 1.0 / (2 * sigma * sigma);
             auto field = [&](const Vec3& x) {
                 auto near = si.within(x, radius);

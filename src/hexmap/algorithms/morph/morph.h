@@ -59,9 +59,14 @@ struct MorphResult {
 /// template already on the target stays there. The pulls are smoothed with a normalised Gaussian kernel of the level's
 /// width, and all points move by `step` of the smoothed field. `blocks` (may be null) are hexes
 /// over `carried`, kept from degrading (min_block_quality, local_step_control).
+/// `source_normals` (unit outward normals at the source points, as they are at the start; may be
+/// empty) keep the pulls to one side of every wall: a sample is pulled to the closest target
+/// point on surface that faces its way, and a target point pulls no sample whose normal is more
+/// than 90 degrees from its own, so the walls of a narrow notch or a thin plate are not pulled
+/// onto each other.
 /// \throw InvalidInput for options out of range or fewer than 4 source points.
 MorphResult morph_onto(const std::vector<Vec3>& source, const SurfaceIndex& target, std::vector<Vec3>& carried,
                        const std::vector<Hex>* blocks, const MorphOptions& options = {},
-                       const ProgressCallback& progress = {});
+                       const ProgressCallback& progress = {}, const std::vector<Vec3>& source_normals = {});
 
 } // namespace hexmap

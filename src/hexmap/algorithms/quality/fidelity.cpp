@@ -97,6 +97,37 @@ SurfaceFidelity surface_fidelity(const HexMesh& mesh, const SurfaceIndex& surfac
                 break;
         }
     }
+    {
+        const int ne = static_cast<int>(mesh.elements.size());
+        std::vector<double> depth(static_cast<size_t>(ne), -1.0); // of a centroid outside; -1 inside
+        std::vector<Vec3> centre(static_cast<size_t>(ne));
+        tbb::parallel_for(0, ne, [&](int e) {
+            Vec3 c = Vec3::Zero();
+            for (int v : mesh.elements[e])
+                c += mesh.points[v];
+            c /= 8.0;
+            centre[e] = c;
+            if (!surface.inside(c))
+                depth[e] = surface.closest_point(c).distance;
+        });
+        std::vector<int> outside;
+        for (int e = 0; e < ne; ++e)
+            if (depth[e] >= 0)
+                outside.push_back(e);
+        f.elements_outside = static_cast<int>(outside.size());
+        std::sort(outside.begin(), outside.end(),
+                  [&](int x, int y) { return depth[x] > depth[y] || (depth[x] == depth[y] && x < y); });
+        const double apart = 0.02 * surface.diagonal();
+        for (int e : outside) {
+            if (f.outside_places.size() >= 10)
+                break;
+            bool near_listed = false;
+            for (const SurfaceMiss& m : f.outside_places)
+                near_listed = near_listed || (m.point - centre[e]).norm() < apart;
+            if (!near_listed)
+                f.outside_places.push_back({centre[e], depth[e]});
+        }
+    }
     f.mesh_to_surface = distance_stats(std::move(d1));
     f.surface_to_mesh = distance_stats(std::move(d2));
     f.mesh_volume = signed_volume(boundary);

@@ -42,6 +42,13 @@ struct SurfaceFidelity {
     /// mesh (by more than 1e-6 of the surface's size), each at least 2% of that size from those
     /// before it (so one pit is listed once).
     std::vector<SurfaceMiss> worst_misses;
+    /// Elements whose centroid lies outside the surface (generalised winding number below 1/2):
+    /// air that the mesh fills, where the template has bone the bone does not (a bar across a
+    /// notch, a tunnel the template lacks).
+    int elements_outside = 0;
+    /// Where they are, deepest first: at most 10 centroids, each at least 2% of the surface's
+    /// size from those before it, with their distance (mm) from the surface.
+    std::vector<SurfaceMiss> outside_places;
     /// mm, per surface vertex: distance to the mesh boundary (-1 for a vertex of no triangle).
     std::vector<double> vertex_distance;
 };

@@ -169,6 +169,12 @@ SurfaceCheckResult prepare_surface(TriangleSurface& s, const std::string& name, 
     if (r.non_manifold_edges > 0)
         r.warnings.push_back(name + ": " + std::to_string(r.non_manifold_edges) + " non-manifold edge(s)");
     r.signed_volume = signed_volume(s);
+    const long long used_points = np - r.unreferenced_points;
+    r.euler_characteristic = static_cast<int>(used_points - static_cast<long long>(edges.size()) +
+                                              static_cast<long long>(s.triangles.size()));
+    const int twice_genus = 2 * r.components - r.euler_characteristic;
+    if (r.boundary_edges == 0 && r.non_manifold_edges == 0 && r.orientation_consistent && twice_genus >= 0 && twice_genus % 2 == 0)
+        r.genus = twice_genus / 2;
     return r;
 }
 

@@ -24,6 +24,13 @@ struct SurfaceCheckResult {
     int non_manifold_edges = 0;     ///< edges used by more than two triangles
     int components = 0;             ///< edge-connected components
     int triangles_flipped = 0;      ///< triangles reversed to agree with their neighbours / point outward
+    /// V - E + F over the points that triangles use, after repair.
+    int euler_characteristic = 0;
+    /// Handles of the surface, summed over its components (a femur 0, a lumbar vertebra 1 for
+    /// its vertebral foramen, a cervical one 3 with both transverse foramina): (2 components -
+    /// euler_characteristic) / 2 for a closed surface whose edges are all manifold; -1 when the
+    /// surface is open or has a non-manifold edge, where it is not defined.
+    int genus = -1;
     bool orientation_consistent = true; ///< false when a Moebius-like patch made agreement impossible
     double signed_volume = 0;       ///< mm^3 after repair (positive: outward normals)
     double diagonal = 0;            ///< bounding-box diagonal, mm
