@@ -72,27 +72,16 @@ std::vector<Vec3> pulls(const std::vector<Vec3>& s, const std::vector<Vec3>& sn,
     });
     std::vector<Vec3> back(s.size(), Vec3::Zero());
     std::vector<int> count(s.size(), 0);
-    // With normals, the nearest points on the target point's side: of the few nearest, the first
-    // whose normal is within 90 degrees of its own (none: it pulls nothing). The nearest alone
-    // may lie across a thin wall or a narrow notch.
-    auto nearest_facing = [](const PointIndex& index, const std::vector<Vec3>& normals, const Vec3& q,
-                             const Vec3& n) -> long {
-        if (normals.empty())
-            return index.nearest(q);
-        for (const auto& [i, d2] : index.nearest_k(q, 8))
-            if (normals[i].dot(n) > 0)
-                return static_cast<long>(i);
-        return -1;
-    };
     for (size_t l = 0; l < t.size(); ++l) {
-        const long kk = nearest_facing(di, dense_n, t[l], tn[l]);
-        if (kk < 0)
+        const auto k = static_cast<size_t>(di.nearest(t[l]));
+        // With normals: the nearest template point faces the other way (across a thin wall or a
+        // narrow notch), so this target point is not its to pull. (Taking instead the nearest of
+        // the few that face its way gave poorer cervical meshes: 6 of 17 with a minimum scaled
+        // Jacobian of 0.3 or more, against 9.)
+        if (!dense_n.empty() && dense_n[k].dot(tn[l]) <= 0)
             continue;
-        const Vec3& p = dense[static_cast<size_t>(kk)];
-        const long jj = nearest_facing(si, sn, p, tn[l]);
-        if (jj < 0)
-            continue;
-        const auto j = static_cast<size_t>(jj);
+        const Vec3& p = dense[k];
+        const auto j = static_cast<size_t>(si.nearest(p));
         back[j] += (t[l] - p).dot(tn[l]) * tn[l];
         ++count[j];
     }
