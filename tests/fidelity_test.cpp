@@ -116,15 +116,10 @@ TEST(SurfaceGenus, counts_handles_over_components_and_is_undefined_when_open)
     EXPECT_EQ(t.euler_characteristic, 0);
     TriangleSurface three = test::make_ellipsoid(10, 8, 6);
     for (const Vec3& shift : {Vec3(100, 0, 0), Vec3(0, 100, 0)}) {
-        const TriangleSurface tor = test::make_torus(30, 10);
-        const int offset = static_cast<int>(three.points.size());
-        for (const Vec3& p : tor.points)
-            three.points.push_back(p + shift);
-        for (Tri tri : tor.triangles) {
-            for (int& v : tri)
-                v += offset;
-            three.triangles.push_back(tri);
-        }
+        TriangleSurface tor = test::make_torus(30, 10);
+        for (Vec3& p : tor.points)
+            p += shift;
+        three = test::joined(three, tor);
     }
     const SurfaceCheckResult r = prepare_surface(three, "three");
     EXPECT_EQ(r.components, 3);
@@ -142,16 +137,8 @@ TEST(Fidelity, ElementsInAirAreCountedAndPlaced)
     const BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3(0, 0, 0), Vec3(4, 4, 4), {5, 5, 5});
     const HexMesh mesh = mesh_blocks(b, nullptr, {Projection::none}).mesh;
     ASSERT_EQ(mesh.elements.size(), 64u);
-    TriangleSurface slotted = test::box_surface(Vec3(0, 0, 0), Vec3(1.2, 4, 4));
-    const TriangleSurface right = test::box_surface(Vec3(2.8, 0, 0), Vec3(4, 4, 4));
-    const int offset = static_cast<int>(slotted.points.size());
-    for (const Vec3& p : right.points)
-        slotted.points.push_back(p);
-    for (Tri t : right.triangles) {
-        for (int& v : t)
-            v += offset;
-        slotted.triangles.push_back(t);
-    }
+    const TriangleSurface slotted = test::joined(test::box_surface(Vec3(0, 0, 0), Vec3(1.2, 4, 4)),
+                                                 test::box_surface(Vec3(2.8, 0, 0), Vec3(4, 4, 4)));
     const SurfaceFidelity f = surface_fidelity(mesh, SurfaceIndex(slotted));
     EXPECT_EQ(f.elements_outside, 32); // the 2 x 4 x 4 with centroids at x = 1.5 and 2.5
     ASSERT_FALSE(f.outside_places.empty());

@@ -105,6 +105,19 @@ inline TriangleSurface box_surface(const Vec3& lo, const Vec3& hi)
     return box;
 }
 
+/// `a` and `b` as one surface (b's points after a's; nothing merged).
+inline TriangleSurface joined(TriangleSurface a, const TriangleSurface& b)
+{
+    const int offset = static_cast<int>(a.points.size());
+    a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+    for (Tri t : b.triangles) {
+        for (int& v : t)
+            v += offset;
+        a.triangles.push_back(t);
+    }
+    return a;
+}
+
 /// Moves every interior node of `m` by up to `amplitude` / 2 mm per axis, a fixed pseudo-random
 /// sequence from `seed`: a tangled mesh whose boundary stays where it was.
 inline void scramble_interior(HexMesh& m, unsigned seed, double amplitude)

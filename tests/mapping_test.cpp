@@ -102,16 +102,8 @@ TEST(DisplacementTest, BoxOntoEllipsoid)
 // block's face against the bone.
 TEST(DisplacementTest, VerticesInANotchGoToTheirOwnWall)
 {
-    TriangleSurface s = test::box_surface(Vec3(-10, -10, -5), Vec3(10, 10, 0));
-    const TriangleSurface upper = test::box_surface(Vec3(-10, -10, 1), Vec3(10, 10, 6));
-    const int offset = static_cast<int>(s.points.size());
-    s.points.insert(s.points.end(), upper.points.begin(), upper.points.end());
-    for (Tri t : upper.triangles) {
-        for (int& v : t)
-            v += offset;
-        s.triangles.push_back(t);
-    }
-    const SurfaceIndex idx(s);
+    const SurfaceIndex idx(test::joined(test::box_surface(Vec3(-10, -10, -5), Vec3(10, 10, 0)),
+                                        test::box_surface(Vec3(-10, -10, 1), Vec3(10, 10, 6))));
     for (const bool facing : {true, false}) {
         BlockStructure b = test::make_box_blocks(1, 1, 1, Vec3(-3, -3, 0.3), Vec3(3, 3, 4));
         const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));

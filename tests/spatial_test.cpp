@@ -91,16 +91,8 @@ TEST(SpatialTest, LineHitBothDirections)
 // other way: its own side is still the upper wall.
 TEST(SpatialTest, ClosestPointFacingKeepsToTheNodesSideOfANotch)
 {
-    TriangleSurface s = test::box_surface(Vec3(0, 0, -5), Vec3(10, 10, 0));
-    const TriangleSurface upper = test::box_surface(Vec3(0, 0, 1), Vec3(10, 10, 6));
-    const int offset = static_cast<int>(s.points.size());
-    s.points.insert(s.points.end(), upper.points.begin(), upper.points.end());
-    for (Tri t : upper.triangles) {
-        for (int& v : t)
-            v += offset;
-        s.triangles.push_back(t);
-    }
-    const SurfaceIndex idx(s);
+    const SurfaceIndex idx(test::joined(test::box_surface(Vec3(0, 0, -5), Vec3(10, 10, 0)),
+                                        test::box_surface(Vec3(0, 0, 1), Vec3(10, 10, 6))));
     const Vec3 q(5, 5, 0.2), down(0, 0, -1);
     EXPECT_NEAR(idx.closest_point(q).point.z(), 0.0, 1e-12); // the lower box's top, facing +z
     const auto facing = idx.closest_point_facing(q, down);

@@ -437,16 +437,8 @@ TEST(MorphTest, ShortTemplateGrowsIntoTheLongerBone)
 TEST(MorphTest, NotchWallsAreNotPulledOntoEachOther)
 {
     auto pancakes = [](double upper_z) {
-        TriangleSurface s = test::make_ellipsoid(10, 10, 2.5, 24, 48, Vec3(0, 0, -3));
-        const TriangleSurface up = test::make_ellipsoid(10, 10, 2.5, 24, 48, Vec3(0, 0, upper_z));
-        const int offset = static_cast<int>(s.points.size());
-        s.points.insert(s.points.end(), up.points.begin(), up.points.end());
-        for (Tri t : up.triangles) {
-            for (int& v : t)
-                v += offset;
-            s.triangles.push_back(t);
-        }
-        return s;
+        return test::joined(test::make_ellipsoid(10, 10, 2.5, 24, 48, Vec3(0, 0, -3)),
+                            test::make_ellipsoid(10, 10, 2.5, 24, 48, Vec3(0, 0, upper_z)));
     };
     const TriangleSurface source = pancakes(3), target = pancakes(8); // gaps of 1 and 6 mm
     const SurfaceIndex index(target);
