@@ -378,6 +378,10 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
     FitOptions fo;
     fo.harmonic_interior = true;
     fo.global_untangling = options.untangle_blocks;
+    // Blocks on their own bone, after the morph: the nearest surface is theirs. Goals facing the
+    // crude normals of a staircase's corners only (DisplacementOptions::facing) left a 4 mm L3
+    // template with inverted blocks that the untangling no longer opened.
+    fo.displacement.facing = false;
     fit_blocks(b, index, fo, progress);
     if (options.pillow) {
         // Where the fit moved the surface vertices farther than the layer is thick, the layer
