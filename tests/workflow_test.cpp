@@ -8,6 +8,7 @@
 #include "cli_runner.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/workflow/manifest.h"
+#include "hexmap/workflow/report.h"
 
 namespace hexmap {
 namespace {
@@ -30,6 +31,40 @@ protected:
     }
     fs::path dir_;
 };
+
+// When a run falls short, the hint about topology: genera that differ are named (with the
+// elements in air when known); with the same or unknown genus, only a mesh with at least 0.1%
+// of its elements in air gets one.
+TEST(TopologyHint, names_differing_genera_and_air_filled_meshes)
+{
+    SurfaceFidelity none;
+    SurfaceFidelity air;
+    air.elements_outside = 50;
+    air.outside_places = {{Vec3(1, 2, 3), 0.75}};
+    struct Case {
+        const char* name;
+        int template_genus, target_genus;
+        const SurfaceFidelity* fidelity;
+        std::size_t elements;
+        std::vector<std::string> says; // empty: no hint
+    };
+    const Case cases[] = {
+        {"same_genus_no_air", 3, 3, &none, 40000, {}},
+        {"unknown_genus", -1, 2, &none, 40000, {}},
+        {"differing_genus", 3, 2, nullptr, 0, {"genus 2 and the template's 3", "a bone of genus 2 fits it"}},
+        {"differing_genus_with_air", 3, 4, &air, 40000, {"genus 4", "50 element(s) lie outside", "(1.0, 2.0, 3.0)"}},
+        {"same_genus_much_air", 3, 3, &air, 40000, {"50 element(s) lie outside", "0.75 mm", "bridge"}},
+        {"same_genus_little_air", 3, 3, &air, 60000, {}}, // 50 < 0.1% of 60000
+    };
+    for (const Case& c : cases) {
+        const std::string h = workflow::topology_hint(c.template_genus, c.target_genus, c.fidelity, c.elements);
+        if (c.says.empty()) {
+            EXPECT_TRUE(h.empty()) << c.name << ": " << h;
+        }
+        for (const std::string& part : c.says)
+            EXPECT_NE(h.find(part), std::string::npos) << c.name << ": " << h;
+    }
+}
 
 TEST_F(ManifestTest, ReadsColumnsInAnyOrderWithCommentsQuotesAndRelativePaths)
 {

@@ -214,6 +214,38 @@ json fidelity_json(const SurfaceFidelity& f)
             {"outside_places", o}};
 }
 
+std::string topology_hint(int template_genus, int target_genus, const SurfaceFidelity* fidelity,
+                          std::size_t elements)
+{
+    if (template_genus < 0 || target_genus < 0 || template_genus == target_genus) {
+        // The same number of handles may still be other handles (one foramen closed, a tunnel
+        // elsewhere), or a bar across a notch: then many elements lie in air.
+        if (!fidelity || fidelity->outside_places.empty() ||
+            static_cast<double>(fidelity->elements_outside) < 0.001 * static_cast<double>(elements))
+            return {};
+        const Vec3& p = fidelity->outside_places.front().point;
+        char text[400];
+        std::snprintf(text, sizeof text,
+                      "%d element(s) lie outside the bone, the deepest %.2f mm at (%.1f, %.1f, %.1f) mm: the "
+                      "template has bone where this one has a gap, a notch or a tunnel, and its blocks bridge it",
+                      fidelity->elements_outside, fidelity->outside_places.front().distance, p.x(), p.y(), p.z());
+        return text;
+    }
+    std::string h = "the target's surface has genus " + std::to_string(target_genus) + " and the template's " +
+                    std::to_string(template_genus) +
+                    " (handles: tunnels through the bone such as a vertebral or transverse foramen, or a gap a "
+                    "segmentation opened or closed); where one has a tunnel the other lacks, the blocks bridge air "
+                    "or leave bone out and the elements there are squeezed";
+    if (fidelity && fidelity->elements_outside > 0 && !fidelity->outside_places.empty()) {
+        const Vec3& p = fidelity->outside_places.front().point;
+        char text[200];
+        std::snprintf(text, sizeof text, "; %d element(s) lie outside the bone, the deepest at (%.1f, %.1f, %.1f) mm",
+                      fidelity->elements_outside, p.x(), p.y(), p.z());
+        h += text;
+    }
+    return h + "; a template made from a bone of genus " + std::to_string(target_genus) + " fits it";
+}
+
 std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,
                           const std::vector<const SurfaceFidelity*>& f)
 {

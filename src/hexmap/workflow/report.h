@@ -62,4 +62,13 @@ json fidelity_json(const SurfaceFidelity& f);
 std::string quality_table(const std::vector<std::string>& names, const std::vector<QualitySummary>& q,
                           const std::vector<const SurfaceFidelity*>& f);
 
+/// What the surfaces' topology says when a run falls short: a template whose surface has more
+/// or fewer handles (genus: tunnels through the bone, a foramen or a gap a segmentation left or
+/// closed) than the target's has blocks across air or none in bone where they differ, which no
+/// projection or optimisation undoes. When the genera agree or are unknown (an open surface),
+/// only a mesh with at least 0.1% of its `elements` in air gets a hint, about that. `fidelity`
+/// (may be null) adds where the mesh fills air.
+std::string topology_hint(int template_genus, int target_genus, const SurfaceFidelity* fidelity,
+                          std::size_t elements);
+
 } // namespace hexmap::workflow

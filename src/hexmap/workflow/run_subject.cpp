@@ -112,30 +112,6 @@ std::vector<std::string> judge(const PipelineResult& r, const RunGoals& g)
     return missed;
 }
 
-/// What the surfaces' topology says when a run falls short: a template whose surface has more
-/// or fewer handles (genus: tunnels through the bone, a foramen or a gap a segmentation left or
-/// closed) than the target's has blocks across air or none in bone where they differ, which no
-/// projection or optimisation undoes. Empty when the genera agree or are unknown (an open
-/// surface). `fidelity` (may be null) adds where the mesh fills air.
-std::string topology_hint(int template_genus, int target_genus, const SurfaceFidelity* fidelity)
-{
-    if (template_genus < 0 || target_genus < 0 || template_genus == target_genus)
-        return {};
-    std::string h = "the target's surface has genus " + std::to_string(target_genus) + " and the template's " +
-                    std::to_string(template_genus) +
-                    " (handles: tunnels through the bone such as a vertebral or transverse foramen, or a gap a "
-                    "segmentation opened or closed); where one has a tunnel the other lacks, the blocks bridge air "
-                    "or leave bone out and the elements there are squeezed";
-    if (fidelity && fidelity->elements_outside > 0 && !fidelity->outside_places.empty()) {
-        const Vec3& p = fidelity->outside_places.front().point;
-        char text[200];
-        std::snprintf(text, sizeof text, "; %d element(s) lie outside the bone, the deepest at (%.1f, %.1f, %.1f) mm",
-                      fidelity->elements_outside, p.x(), p.y(), p.z());
-        h += text;
-    }
-    return h + "; a template made from a bone of genus " + std::to_string(target_genus) + " fits it";
-}
-
 std::string markdown_report(const RunOptions& a, const PipelineResult& r, const std::vector<std::string>& missed)
 {
     std::ostringstream o;
@@ -446,7 +422,7 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
         }
         if (stage != "read") {
             const std::string h = topology_hint(rep["template_surface"].value("genus", -1),
-                                                rep["target"].value("genus", -1), nullptr);
+                                                rep["target"].value("genus", -1), nullptr, 0);
             if (!h.empty()) {
                 out.hints.push_back(h);
                 j["topology_hint"] = h;
@@ -543,7 +519,8 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
 
     if (!out.missed.empty()) {
         const std::string h = topology_hint(rep["template_surface"].value("genus", -1),
-                                            rep["target"].value("genus", -1), &r.fidelity);
+                                            rep["target"].value("genus", -1), &r.fidelity,
+                                            r.mesh.mesh.elements.size());
         if (!h.empty())
             out.hints.push_back(h);
     }
