@@ -367,11 +367,16 @@ std::optional<ClosestPoint> SurfaceIndex::closest_point_facing(const Vec3& q, co
     if (!(l > 0))
         return closest_point(q);
     const Vec3 d = direction / l;
-    const ClosestPoint cp = search_closest(m.nodes, m.order, m.surface, q, [&](int f) {
+    auto faces = [&](int f) {
         const Vec3 n = triangle_normal(m.surface, f);
         const double nl = n.norm();
         return nl > 0 && n.dot(d) > min_cos * nl;
-    });
+    };
+    // Most queries lie on their own side already: then the plain search, whose pruning the
+    // triangles facing away do not weaken, is the answer.
+    if (const ClosestPoint plain = closest_point(q); plain.triangle >= 0 && faces(plain.triangle))
+        return plain;
+    const ClosestPoint cp = search_closest(m.nodes, m.order, m.surface, q, faces);
     if (cp.triangle < 0)
         return std::nullopt;
     return cp;
