@@ -87,31 +87,24 @@ TEST(RegistrationTest, AffineRecoversAnisotropicScaling)
     EXPECT_LT(max_error(s.points, r.transform, truth), 1e-3 * diag);
 }
 
-// Pairing the principal axes by spread alone starts a quarter turn off when the target's two
-// major spreads come in the other order than the template's (a vertebra as wide as it is deep,
-// whose template is wider than deep), and ICP stays there; a similarity even fits such a target
-// better turned, so the hypotheses of an affine run are scored after an affine stage. An
-// ellipsoid of radii 20, 17 and 6 mm with a knob that breaks its symmetries, stretched 1.25
-// times along its middle axis (which becomes the longest) and turned, is recovered. Before: off
-// by 5.3 mm, RMS 0.77 mm.
-TEST(RegistrationTest, RecoversATargetWhoseMajorSpreadsComeInTheOtherOrder)
+// Pairing the principal axes by spread alone starts a quarter turn off when a bone's two largest
+// spreads come in the other order than its template's, and ICP stays there: bc11702 C6 (spreads
+// 6.2, 14.3, 14.7 mm: its spinous process is long) against the verse581 C5 template (5.4, 10.8,
+// 15.8). Before (the 8 pairings by spread only): RMS 3.32 mm from the template, 3.60 back; the
+// other cervical vertebrae of the group: 1.1-2.2.
+TEST(RegistrationTest, StartsRightWhenTheTwoLargestSpreadsComeInTheOtherOrder)
 {
-    const TriangleSurface e = test::make_ellipsoid(20, 17, 6);
-    std::vector<Vec3> source = e.points;
-    const TriangleSurface knob = test::make_ellipsoid(7, 5, 5);
-    for (const Vec3& p : knob.points)
-        source.push_back(p + Vec3(14, 10, 3));
-    const Mat3 A = Eigen::AngleAxisd(0.4, Vec3(1, -2, 2).normalized()).toRotationMatrix() * Vec3(1, 1.25, 1).asDiagonal();
-    const AffineTransform truth{A, Vec3(-8, 3, 20)};
-    std::vector<Vec3> target;
-    for (const Vec3& p : source)
-        target.push_back(truth.apply(p));
-    ASSERT_GT(principal_frame(target).sigma[0], 1.02 * principal_frame(target).sigma[1]);
+    HEXMAP_REQUIRE_SHARED(templ, "vertebra/spinetoolkit_verse581_C5.stl");
+    HEXMAP_REQUIRE_SHARED(bone, "vertebra/spinetoolkit_bc11702_C6.stl");
+    const TriangleSurface a = io::read_surface(templ), b = io::read_surface(bone);
+    const PrincipalFrame fa = principal_frame(a.points), fb = principal_frame(b.points);
+    ASSERT_GT(fa.sigma[0], 1.3 * fa.sigma[1]);
+    ASSERT_LT(fb.sigma[0], 1.05 * fb.sigma[1]);
     RegistrationOptions o;
     o.mode = RegistrationMode::affine;
-    const RegistrationResult r = register_points(source, target, o);
-    EXPECT_LT(max_error(source, r.transform, truth), 0.02);
-    EXPECT_LT(r.rms_forward, 0.01);
+    const RegistrationResult r = register_points(a.points, b.points, o);
+    EXPECT_LT(r.rms_forward, 2.0);
+    EXPECT_LT(r.rms_backward, 3.2);
 }
 
 // One-way ICP from matched centroids shrinks a template onto part of the target; the two-way

@@ -223,16 +223,15 @@ RegistrationResult register_points(const std::vector<Vec3>& source, const std::v
     RegistrationResult res;
 
     AffineTransform start = options.initial;
-    double start_scale = cbrt_det(start.linear); // the similarity scale of `start`
-    bool start_affine = false;                   // `start` is affine already
     if (options.initial_alignment) {
         // Hypotheses: every rotation taking the source's principal axes onto the target's (the
         // 6 orders of the axes, each with the 4 sign choices that keep it a rotation: 24); scale
-        // from the spreads. Pairing the axes by spread alone fails where two spreads are nearly
-        // equal: a vertebra as wide as it is deep (spreads 6.2, 14.3, 14.7 mm) has its two major
-        // axes in either order, and a template whose are not (5.4, 10.8, 15.8) then starts a
-        // quarter turn off and converges there (two-way RMS 3.3 mm against 1.3-1.8 on the others
-        // of the group). The usual pairing comes first, so ties keep it.
+        // from the spreads. Pairing the axes by spread alone fails where the target has a part
+        // the template lacks, or two spreads nearly agree: a vertebra with a long spinous process
+        // (spreads 6.2, 14.3, 14.7 mm) has its two major axes in the other order than its
+        // template's (5.4, 10.8, 15.8), starts a quarter turn off and converges there (two-way
+        // RMS 3.3 mm against 1.3-1.8 on the others of the group). The pairings by spread come
+        // first, so that where one of them wins nothing changes.
         const double s = scaled ? std::sqrt(ft.sigma.squaredNorm() / fs.sigma.squaredNorm()) : 1.0;
         static constexpr int orders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
         double best = std::numeric_limits<double>::infinity();
@@ -250,36 +249,23 @@ RegistrationResult register_points(const std::vector<Vec3>& source, const std::v
                 }
                 AffineTransform t{s * R, ft.centroid - s * R * fs.centroid};
                 const auto st = coarse.run(t, first_mode, options.hypothesis_iterations, s);
-                // Scored by the residual the requested mode reaches from it: a similarity fits
-                // a target stretched across its major axes better turned a quarter wrong.
-                const auto scored = options.mode == RegistrationMode::affine
-                                        ? coarse.run(st.t, RegistrationMode::affine, options.hypothesis_iterations,
-                                                     cbrt_det(st.t.linear))
-                                        : st;
-                const double score = scored.rms_f * scored.rms_f + scored.rms_b * scored.rms_b;
+                const double score = st.rms_f * st.rms_f + st.rms_b * st.rms_b;
                 ++res.hypotheses_tried;
                 if (score < best) {
                     best = score;
-                    start = scored.t;
-                    start_scale = cbrt_det(st.t.linear);
+                    start = st.t;
                     res.hypothesis = h;
                 }
             }
         report(progress, MessageKind::info,
                "registration: best of " + std::to_string(res.hypotheses_tried) + " principal-axis hypotheses is " +
                    std::to_string(res.hypothesis));
-        start_affine = options.mode == RegistrationMode::affine;
     }
-    // From an affine start straight on with the affine stage: a similarity stage would turn it
-    // back towards where a similarity fits best.
-    Icp::Stage st{start, 0, 0, 0, false};
-    if (!start_affine) {
-        st = icp.run(start, first_mode, options.max_iterations, start_scale);
-        res.iterations = st.iterations;
-        start_scale = cbrt_det(st.t.linear);
-    }
+    auto st = icp.run(start, first_mode, options.max_iterations, cbrt_det(start.linear));
+    res.iterations = st.iterations;
     if (options.mode == RegistrationMode::affine) {
-        st = icp.run(st.t, RegistrationMode::affine, options.max_iterations, start_scale);
+        const double sim_scale = cbrt_det(st.t.linear);
+        st = icp.run(st.t, RegistrationMode::affine, options.max_iterations, sim_scale);
         res.iterations += st.iterations;
     }
     res.transform = st.t;

@@ -6,12 +6,10 @@
 /// Plain ICP needs a good start and, with one-way residuals, rewards shrinking the source onto
 /// part of the target. Here the start is chosen among principal-axis hypotheses (centroids,
 /// axes in every order and with every sign that keeps a rotation, 24 in all; scale from the
-/// spreads), each refined briefly in the requested mode (affine: a similarity stage, then an
-/// affine one) and scored by the two-way residual; every estimate uses correspondences both
-/// ways (source to target and target to source), trimmed of the worst pairs. Rigid and
-/// similarity runs then refine the best start in their mode; affine runs go on from the best
-/// start with the affine stage alone, its singular values kept within a band of the
-/// hypothesis's similarity scale.
+/// spreads), each refined briefly and scored by the two-way residual; every estimate then uses
+/// correspondences both ways (source to target and target to source), trimmed of the worst
+/// pairs, and the affine stage starts from the converged similarity with its singular values
+/// kept within a band.
 
 #include <vector>
 
