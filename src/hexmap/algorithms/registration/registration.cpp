@@ -230,33 +230,40 @@ RegistrationResult register_points(const std::vector<Vec3>& source, const std::v
         // the template lacks, or two spreads nearly agree: a vertebra with a long spinous process
         // (spreads 6.2, 14.3, 14.7 mm) has its two major axes in the other order than its
         // template's (5.4, 10.8, 15.8), starts a quarter turn off and converges there (two-way
-        // RMS 3.3 mm against 1.3-1.8 on the others of the group). The pairings by spread come
+        // RMS 3.3 mm against 1.1-2.2 on the others of the group). The pairings by spread come
         // first, so that where one of them wins nothing changes.
         const double s = scaled ? std::sqrt(ft.sigma.squaredNorm() / fs.sigma.squaredNorm()) : 1.0;
         static constexpr int orders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-        double best = std::numeric_limits<double>::infinity();
-        int h = 0;
-        for (const auto& order : orders)
-            for (int signs = 0; signs < 4; ++signs, ++h) {
-                Mat3 As;
-                for (int k = 0; k < 3; ++k)
-                    As.col(k) = fs.axes.col(order[k]);
-                Vec3 d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, 1);
-                Mat3 R = ft.axes * d.asDiagonal() * As.transpose();
-                if (R.determinant() < 0) {
-                    d[2] = -1;
-                    R = ft.axes * d.asDiagonal() * As.transpose();
-                }
-                AffineTransform t{s * R, ft.centroid - s * R * fs.centroid};
-                const auto st = coarse.run(t, first_mode, options.hypothesis_iterations, s);
-                const double score = st.rms_f * st.rms_f + st.rms_b * st.rms_b;
-                ++res.hypotheses_tried;
-                if (score < best) {
-                    best = score;
-                    start = st.t;
-                    res.hypothesis = h;
-                }
+        // The hypotheses are independent: refined side by side, then the first of the lowest
+        // scores taken in their fixed order, so the choice does not depend on the thread count.
+        constexpr int count = 24;
+        std::vector<AffineTransform> refined(count);
+        std::vector<double> score(count);
+        tbb::parallel_for(0, count, [&](int h) {
+            const int* order = orders[h / 4];
+            const int signs = h % 4;
+            Mat3 As;
+            for (int k = 0; k < 3; ++k)
+                As.col(k) = fs.axes.col(order[k]);
+            Vec3 d(signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, 1);
+            Mat3 R = ft.axes * d.asDiagonal() * As.transpose();
+            if (R.determinant() < 0) {
+                d[2] = -1;
+                R = ft.axes * d.asDiagonal() * As.transpose();
             }
+            const AffineTransform t{s * R, ft.centroid - s * R * fs.centroid};
+            const auto st = coarse.run(t, first_mode, options.hypothesis_iterations, s);
+            refined[h] = st.t;
+            score[h] = st.rms_f * st.rms_f + st.rms_b * st.rms_b;
+        });
+        double best = std::numeric_limits<double>::infinity();
+        for (int h = 0; h < count; ++h)
+            if (score[h] < best) {
+                best = score[h];
+                start = refined[h];
+                res.hypothesis = h;
+            }
+        res.hypotheses_tried = count;
         report(progress, MessageKind::info,
                "registration: best of " + std::to_string(res.hypotheses_tried) + " principal-axis hypotheses is " +
                    std::to_string(res.hypothesis));
