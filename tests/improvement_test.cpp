@@ -421,6 +421,7 @@ TEST(ImprovementTest, NearlyCollapsedElementsAreRelieved)
     o.restarts = 0;
     o.max_edge_ratio = 0;
     o.global_smoothing = false; // the relief alone
+    o.min_edge_fraction = 0;
     HexMesh without = squeezed;
     const ImproveResult r0 = improve_mesh(without, idx, {}, o);
     EXPECT_EQ(r0.collapse_relief_moves, 0);
@@ -436,6 +437,94 @@ TEST(ImprovementTest, NearlyCollapsedElementsAreRelieved)
             EXPECT_NEAR(p.z(), 4.0, 1e-9);
         }
     }
+}
+
+// A mesh of 1 mm graded down to about 0.5 mm around the middle of its top face, where the node
+// under that middle is pushed up to 0.06 mm below it: the elements there have an edge of 6% of
+// the median beside edges of under 1 mm, an edge ratio under 20 that the ratio rule lets pass,
+// and a fine scaled Jacobian. So the lower layer of a thin pillow layer looks on a vertebra
+// (0.04 mm in a 0.9 mm mesh, ratio 17-20). The short-edge rule relieves it; the ratio rule
+// alone does not.
+TEST(ImprovementTest, ShortEdgeUnderTheRatioLimitIsRelieved)
+{
+    const TriangleSurface box = test::box_surface(Vec3(0, 0, 0), Vec3(8, 8, 8));
+    const SurfaceIndex idx(box);
+    HexMesh m = box_mesh(8, Vec3(0, 0, 0), Vec3(8, 8, 8));
+    const Vec3 c(4, 4, 8);
+    for (Vec3& p : m.points) {
+        const double r = (p - c).norm();
+        p = c + (p - c) * (0.3 + 0.7 * std::min(r / 3, 1.0));
+    }
+    for (Vec3& p : m.points)
+        if ((p - Vec3(4, 4, 8 - 0.3 - 0.7 / 3)).norm() < 1e-9)
+            p = Vec3(4, 4, 7.94);
+    const auto shortest_and_ratio = [](const HexMesh& x) {
+        double shortest = 1e9, ratio = 0;
+        for (const Hex& h : x.elements) {
+            ratio = std::max(ratio, hex_edge_ratio(hex::corners_of(x.points, h)));
+            for (const auto& ed : hex::edges)
+                shortest = std::min(shortest, (x.points[h[ed[0]]] - x.points[h[ed[1]]]).norm());
+        }
+        return std::pair{shortest, ratio};
+    };
+    const auto [short0, ratio0] = shortest_and_ratio(m);
+    ASSERT_NEAR(short0, 0.06, 1e-9);
+    ASSERT_LT(ratio0, 20.0);
+    ASSERT_GT(min_sj(m), 0.2);
+    ImproveOptions o;
+    o.coverage_passes = 0;
+    o.gap_distance = 0;
+    o.target_min_sj = 0.01; // the optimiser has nothing to do
+    o.restarts = 0;
+    o.global_smoothing = false; // the relief alone
+    o.min_edge_fraction = 0;    // the ratio rule alone
+    HexMesh ratio_only = m;
+    EXPECT_EQ(improve_mesh(ratio_only, idx, {}, o).collapse_relief_moves, 0);
+    EXPECT_NEAR(shortest_and_ratio(ratio_only).first, 0.06, 1e-9);
+    o.min_edge_fraction = 0.1; // 0.1 mm here
+    HexMesh relieved = m;
+    const ImproveResult r = improve_mesh(relieved, idx, {}, o);
+    EXPECT_GE(r.collapse_relief_moves, 1);
+    const auto [short1, ratio1] = shortest_and_ratio(relieved);
+    EXPECT_GE(short1, 0.1);
+    EXPECT_LE(ratio1, 20.0);
+    EXPECT_EQ(inverted_count(relieved), 0);
+    for (const Vec3& p : relieved.points) // boundary nodes stay on the box
+        if (p.z() > 7.99) {
+            EXPECT_NEAR(p.z(), 8.0, 1e-9);
+        }
+    o.min_edge_fraction = 1.0;
+    EXPECT_THROW(improve_mesh(m, idx, {}, o), InvalidInput);
+}
+
+// A mesh whose top face lies 0.5 mm above the cube's and whose top layer is 0.3 mm thick:
+// put onto the surface, the top face goes below the layer under it and the layer folds. The
+// interior carried along with the surface nodes keeps it as it was before the optimiser
+// starts; left behind, it starts folded.
+TEST(ImprovementTest, InteriorFollowsTheSurfaceNodes)
+{
+    const TriangleSurface cube = cube_surface();
+    const SurfaceIndex idx(cube);
+    HexMesh m = box_mesh(4, Vec3(0, 0, 0), Vec3(4, 4, 4.5));
+    std::vector<char> top(m.points.size(), 0);
+    for (size_t i = 0; i < m.points.size(); ++i) {
+        if (std::abs(m.points[i].z() - 3.375) < 1e-9)
+            m.points[i].z() = 4.2;
+        top[i] = std::abs(m.points[i].z() - 4.5) < 1e-9;
+    }
+    ASSERT_GT(min_sj(m), 0.99);
+    ImproveOptions o = one_sweep_options();
+    o.coverage_passes = 0;
+    o.gap_distance = 0;
+    o.max_sweeps = 0; // what the round starts the optimiser from
+    o.carry_interior = false;
+    HexMesh left = m;
+    const ImproveResult r0 = improve_mesh(left, idx, top, o);
+    EXPECT_LT(r0.min_sj_before, 0.0) << "the top layer folds";
+    o.carry_interior = true;
+    HexMesh carried = m;
+    const ImproveResult r = improve_mesh(carried, idx, top, o);
+    EXPECT_GT(r.min_sj_before, 0.99) << "only the top face is held: the rest follows it down whole";
 }
 
 // The corner node of a cube mesh slid along the top face, away from the corner: the mesh

@@ -1,3 +1,7 @@
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+
 #include <gtest/gtest.h>
 
 #include "fixtures.h"
@@ -10,6 +14,7 @@
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/algorithms/quality/surface_check.h"
 #include "hexmap/algorithms/templates/block_templates.h"
+#include "hexmap/algorithms/templates/voxel_blocks.h"
 #include "hexmap/core/errors.h"
 #include "hexmap/io/io.h"
 #include "test_data.h"
@@ -186,6 +191,86 @@ TEST(PillowRefitTest, BadInputIsRefused)
     EXPECT_THROW(refit_pillow_layer(b, -1, idx), InvalidInput);
     EXPECT_THROW(refit_pillow_layer(b, static_cast<int>(b.blocks.size()) + 1, idx), InvalidInput);
     EXPECT_THROW(refit_pillow_layer(b, 0, idx), InvalidInput) << "core blocks taken for pillow blocks";
+}
+
+TEST(PillowRefitTest, LayerOfAPillowedStructureIsFound)
+{
+    const BlockStructure core = test::make_box_blocks(2, 2, 2, Vec3(-3, -3, -3), Vec3(3, 3, 3));
+    EXPECT_EQ(pillow_layer_start(core), -1) << "box blocks reach the exterior with every face";
+    PillowOptions po;
+    po.thickness = 0.2;
+    const BlockStructure b = pillow_blocks(core, po);
+    EXPECT_EQ(pillow_layer_start(b), 8);
+    EXPECT_NEAR(pillow_layer_thickness(b, 8), 0.2, 0.05);
+    EXPECT_EQ(pillow_layer_thickness(b, -1), 0.0);
+    // A core block moved behind the layer in the list: no longer a layer at the end.
+    BlockStructure shuffled = b;
+    std::rotate(shuffled.blocks.begin(), shuffled.blocks.begin() + 1, shuffled.blocks.end());
+    EXPECT_EQ(pillow_layer_start(shuffled), -1);
+    // A pillow block turned over (outer face first) is no pillow block.
+    BlockStructure turned = b;
+    Hex& h = turned.blocks.back();
+    h = {h[4], h[7], h[6], h[5], h[0], h[3], h[2], h[1]};
+    EXPECT_EQ(pillow_layer_start(turned), -1);
+}
+
+/// Angles (degrees) of the pillow layer's radial edges (inner to outer vertex) from the
+/// exterior's vertex normal at the outer vertex, sorted.
+std::vector<double> pillow_edge_angles(const BlockStructure& b, int first)
+{
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    const std::vector<Vec3> n = exterior_vertex_normals(b.points, t);
+    std::vector<double> a;
+    for (size_t e = static_cast<size_t>(first); e < b.blocks.size(); ++e)
+        for (int k = 0; k < 4; ++k) {
+            const Vec3 d = (b.points[b.blocks[e][k + 4]] - b.points[b.blocks[e][k]]).normalized();
+            a.push_back(std::acos(std::clamp(d.dot(n[b.blocks[e][k + 4]].normalized()), -1.0, 1.0)) * 180 / 3.14159265358979);
+        }
+    std::sort(a.begin(), a.end());
+    return a;
+}
+
+// A template of `hexmap blocks`' kind (voxel cubes under a pillow layer) made on an ellipsoid,
+// mapped onto an ellipsoid sheared along its length: the spline carries the layer's inner
+// vertices along with the interior, and the layer, a third of a cube thick, comes out leaning
+// along the surface, where meshing gives thin elements that improvement shears flat. Refitted
+// after the mapping, the edges leaning more than 20 degrees follow the surface normal again, as
+// on the template's own bone; the others stay.
+TEST(PillowRefitTest, MappedPillowLayerStandsOnTheSurfaceAgain)
+{
+    const TriangleSurface own = test::make_ellipsoid(40, 20, 15, 32, 64);
+    VoxelOptions vo;
+    vo.block_size = 8;
+    const BlockStructure tmpl = make_voxel_blocks(own, vo).blocks;
+    const int first = pillow_layer_start(tmpl);
+    ASSERT_GT(first, 0);
+    TriangleSurface target = own;
+    for (Vec3& p : target.points)
+        p += Vec3(1.2 * p.z() + 0.006 * p.y() * p.y(), 0.03 * p.x() * p.z() / 15, 0.4 * std::sin(p.x() / 10) * p.z());
+    const std::vector<double> in_template = pillow_edge_angles(tmpl, first);
+    MapOptions without;
+    without.refit_pillow_layer = false;
+    const MapResult a = map_blocks(tmpl, target, &own, without);
+    const MapResult b = map_blocks(tmpl, target, &own, {});
+    ASSERT_TRUE(a.inverted_blocks.empty());
+    ASSERT_TRUE(b.inverted_blocks.empty());
+    const std::vector<double> left = pillow_edge_angles(a.blocks, first), refit = pillow_edge_angles(b.blocks, first);
+    const auto over = [](const std::vector<double>& x, double deg) {
+        return static_cast<int>(std::count_if(x.begin(), x.end(), [&](double v) { return v > deg; }));
+    };
+    std::cout << "pillow edges leaning over 20 / 30 degrees, of " << left.size() << ": template " << over(in_template, 20)
+              << " / " << over(in_template, 30) << ", mapped " << over(left, 20) << " / " << over(left, 30)
+              << ", mapped and refitted " << over(refit, 20) << " / " << over(refit, 30) << "\n";
+    EXPECT_FALSE(a.pillow_refitted);
+    EXPECT_TRUE(b.pillow_refitted);
+    EXPECT_GT(b.pillow_refit.inner_vertices, 0);
+    EXPECT_GT(b.pillow_refit.upright, 0) << "the upright inner vertices stay";
+    // Measured: over 20 degrees 5 on the template, 109 mapped, 24 refitted (the repair moves
+    // some again); over 30 degrees 0, 28, 0.
+    ASSERT_GE(over(left, 30), 10) << "the mapping no longer shears the layer: this test needs another case";
+    EXPECT_LE(over(refit, 30), over(left, 30) / 10);
+    EXPECT_LT(over(refit, 20), over(left, 20) / 3);
+    EXPECT_LE(b.max_exterior_distance, a.max_exterior_distance + 1e-9); // the exterior stays where the fit put it
 }
 
 TEST(EncloseTest, PushesFacesOutUntilTheBlocksEnclose)

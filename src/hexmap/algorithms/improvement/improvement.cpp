@@ -138,14 +138,46 @@ void list_below_goal(const HexMesh& mesh, double target, ImproveResult& r)
         r.below_goal.push_back(bad[i].second);
 }
 
-/// Relief of nearly collapsed elements (see ImproveOptions::max_edge_ratio): for each element
-/// whose edge ratio is above `limit`, the ends of its shortest edge try the mean of their edge
-/// neighbours (a surface node of its surface neighbours, put back on the surface), whole, half
-/// and a quarter of the way; a move is kept when the largest edge ratio around the node falls
-/// and the worst scaled Jacobian around it stays at least `floor` (or where it was, if lower).
-/// Returns the moves kept.
+/// Shortest edge of the elements `elements` (mm).
+double shortest_edge_around(const HexMesh& m, const std::vector<int>& elements)
+{
+    double w = std::numeric_limits<double>::infinity();
+    for (int e : elements)
+        for (const auto& ed : hex::edges)
+            w = std::min(w, (m.points[m.elements[e][ed[0]]] - m.points[m.elements[e][ed[1]]]).norm());
+    return w;
+}
+
+/// Median edge of the mesh (mm), each edge once; 0 for an empty mesh.
+double median_edge(const HexMesh& m)
+{
+    std::vector<std::pair<int, int>> keys;
+    keys.reserve(12 * m.elements.size());
+    for (const Hex& h : m.elements)
+        for (const auto& ed : hex::edges)
+            keys.emplace_back(std::min(h[ed[0]], h[ed[1]]), std::max(h[ed[0]], h[ed[1]]));
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    if (keys.empty())
+        return 0;
+    std::vector<double> l(keys.size());
+    for (size_t i = 0; i < keys.size(); ++i)
+        l[i] = (m.points[keys[i].first] - m.points[keys[i].second]).norm();
+    const auto mid = l.begin() + static_cast<std::ptrdiff_t>((l.size() - 1) / 2);
+    std::nth_element(l.begin(), mid, l.end());
+    return *mid;
+}
+
+/// Relief of nearly collapsed elements (see ImproveOptions::max_edge_ratio and
+/// min_edge_fraction): for each element whose edge ratio is above `limit` (0: none is), or
+/// whose shortest edge is below `short_edge` mm (0: none is), the ends of its shortest edge try
+/// the mean of their edge neighbours (a surface node of its surface neighbours, put back on the
+/// surface), whole, half and a quarter of the way; a move is kept when the largest edge ratio
+/// around the node falls, or the shortest edge around it grows without that ratio rising above
+/// `limit` (or above what it was), and the worst scaled Jacobian around it stays at least
+/// `floor` (or where it was, if lower). Returns the moves kept.
 int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector<std::vector<int>>& incident,
-                      const SurfaceIndex& surface, double limit, double floor, int passes)
+                      const SurfaceIndex& surface, double limit, double floor, int passes, double short_edge)
 {
     const std::vector<std::vector<int>> neighbours =
         hex_edge_neighbours(m.elements, static_cast<int>(m.points.size()));
@@ -154,8 +186,6 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
         int moved = 0;
         for (int e = 0; e < static_cast<int>(m.elements.size()); ++e) {
             const Hex& h = m.elements[e];
-            if (hex_edge_ratio(hex::corners_of(m.points, h)) <= limit)
-                continue;
             std::array<int, 2> shortest{h[0], h[1]};
             double best = std::numeric_limits<double>::infinity();
             for (const auto& ed : hex::edges)
@@ -163,6 +193,9 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                     best = l;
                     shortest = {h[ed[0]], h[ed[1]]};
                 }
+            const bool too_short = best < short_edge;
+            if (!too_short && !(limit > 0 && hex_edge_ratio(hex::corners_of(m.points, h)) > limit))
+                continue;
             for (const int v : shortest) {
                 Vec3 mean = Vec3::Zero();
                 int count = 0;
@@ -176,6 +209,7 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                 mean /= count;
                 const Vec3 x0 = m.points[v];
                 const double ratio0 = largest_edge_ratio_around(m, incident[v]);
+                const double short0 = shortest_edge_around(m, incident[v]);
                 const double local = worst_around(m, incident[v]);
                 const int inverted0 = inverted_around(m, incident[v]);
                 // Not below the floor, nor below where the node's elements are; and a node whose
@@ -183,12 +217,22 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                 double sj_floor = std::min(floor, local);
                 if (local > 0)
                     sj_floor = std::max(sj_floor, std::min(local, 1e-3));
+                // Towards the neighbours' mean; for an edge too short, also straight away from
+                // its other end, to 2, 1.5 and 1.1 times the shortest allowed.
+                std::vector<Vec3> tries;
+                for (const double f : {1.0, 0.5, 0.25})
+                    tries.push_back(x0 + f * (mean - x0));
+                const int other = v == shortest[0] ? shortest[1] : shortest[0];
+                if (too_short && best > 0)
+                    for (const double f : {2.0, 1.5, 1.1})
+                        tries.push_back(m.points[other] + (f * short_edge / best) * (x0 - m.points[other]));
                 bool done = false;
-                for (const double f : {1.0, 0.5, 0.25}) {
-                    const Vec3 x = x0 + f * (mean - x0);
+                for (const Vec3& x : tries) {
                     m.points[v] = on[v] ? surface.closest_point(x).point : x;
-                    if (largest_edge_ratio_around(m, incident[v]) < ratio0 && worst_around(m, incident[v]) >= sj_floor &&
-                        inverted_around(m, incident[v]) <= inverted0) {
+                    const double ratio = largest_edge_ratio_around(m, incident[v]);
+                    const bool eased = ratio < ratio0 || (too_short && shortest_edge_around(m, incident[v]) > short0 &&
+                                                          ratio <= std::max(limit, ratio0));
+                    if (eased && worst_around(m, incident[v]) >= sj_floor && inverted_around(m, incident[v]) <= inverted0) {
                         done = true;
                         break;
                     }
@@ -283,6 +327,32 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
     gaps();
     int inv = 0;
     min_and_inverted(mesh, r.min_sj_before, inv);
+    if (options.carry_interior) {
+        // The interior follows the slide of the surface nodes as a harmonic field.
+        std::vector<Vec3> d(mesh.points.size(), Vec3::Zero());
+        for (size_t i = 0; i < on.size(); ++i)
+            if (on[i])
+                d[i] = mesh.points[i] - input[i];
+        const WeightedNeighbours w = hex_laplacian_neighbours(input, mesh.elements);
+        spread_harmonically(d, w.neighbours, w.weights, on);
+        HexMesh carried = mesh;
+        for (size_t i = 0; i < on.size(); ++i)
+            if (!on[i])
+                carried.points[i] = input[i] + d[i];
+        double q = 0;
+        int n = 0;
+        min_and_inverted(carried, q, n);
+        const bool kept = n < inv || (n == inv && q > r.min_sj_before);
+        report(progress, MessageKind::info,
+               "interior carried along with the surface nodes: min scaled Jacobian " + std::to_string(r.min_sj_before) +
+                   " -> " + std::to_string(q) + ", inverted " + std::to_string(inv) + " -> " + std::to_string(n) +
+                   (kept ? "" : "; not kept"));
+        if (kept) {
+            mesh.points = std::move(carried.points);
+            r.min_sj_before = q;
+            inv = n;
+        }
+    }
     report(progress, MessageKind::info,
            "boundary put on the surface, spread and gaps closed: min scaled Jacobian " +
                std::to_string(r.min_sj_before) + ", " + std::to_string(inv) + " inverted before optimisation");
@@ -351,6 +421,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     if (!(options.max_edge_ratio == 0 || options.max_edge_ratio >= 1))
         throw InvalidInput("improvement: max_edge_ratio must be 0 (off) or >= 1, got " +
                            std::to_string(options.max_edge_ratio));
+    if (!(options.min_edge_fraction >= 0 && options.min_edge_fraction < 1))
+        throw InvalidInput("improvement: min_edge_fraction must be in [0, 1), got " +
+                           std::to_string(options.min_edge_fraction));
     if (!(options.gap_max_edge_ratio >= 1))
         throw InvalidInput("improvement: gap_max_edge_ratio must be >= 1, got " +
                            std::to_string(options.gap_max_edge_ratio));
@@ -554,7 +627,8 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     for (int e = 0; e < static_cast<int>(mesh.elements.size()); ++e)
         for (int v : mesh.elements[e])
             incident[v].push_back(e);
-    if (options.max_edge_ratio > 0) {
+    const double short_edge = options.min_edge_fraction > 0 ? options.min_edge_fraction * median_edge(mesh) : 0.0;
+    if (options.max_edge_ratio > 0 || short_edge > 0) {
         // Quality may not fall below the goal, nor below the input's minimum, nor below the
         // mesh's minimum where that is lower.
         double min_sj = 0;
@@ -562,7 +636,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         min_and_inverted(mesh, min_sj, inverted);
         r.collapse_relief_moves =
             relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
-                              std::min(min_sj, std::max(options.target_min_sj, r.min_sj_input)), 10);
+                              std::min(min_sj, std::max(options.target_min_sj, r.min_sj_input)), 10, short_edge);
         if (r.collapse_relief_moves > 0) {
             min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
             list_below_goal(mesh, options.target_min_sj, r);
@@ -612,9 +686,10 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                 optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
             ImproveResult x = kept_r;
             min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
-            if (options.max_edge_ratio > 0 && x.inverted_after == 0)
+            if ((options.max_edge_ratio > 0 || short_edge > 0) && x.inverted_after == 0)
                 x.collapse_relief_moves += relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
-                                                             std::min(x.min_sj_after, options.target_min_sj), 10);
+                                                             std::min(x.min_sj_after, options.target_min_sj), 10,
+                                                             short_edge);
             min_and_inverted(mesh, x.min_sj_after, x.inverted_after);
             x.optimization = polished;
             x.goal_reached = x.min_sj_after >= options.target_min_sj;

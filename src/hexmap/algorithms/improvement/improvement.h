@@ -33,6 +33,12 @@ struct ImproveOptions {
     /// relaxation leaves short. 0: off.
     double gap_distance = 0.5;
     double gap_min_sj = 0.35; ///< see `gap_distance`, (0, 1)
+    /// After the boundary went onto the surface, was spread and its gaps closed, the interior
+    /// nodes follow the surface nodes' moves as a harmonic field (finite-element Laplacian of
+    /// the mesh as the round got it); kept when that leaves fewer elements inverted, or as many
+    /// and a higher minimum scaled Jacobian. Left behind, the nodes under a surface node that
+    /// slid farther than the layer under it is thick shear that layer's elements flat.
+    bool carry_interior = true;
     /// A gap move may not take the largest edge ratio (longest over shortest edge) of the
     /// elements around the node above this, or above what it was if that is more: pulled onto
     /// a surface vertex next to another node, a node leaves a nearly collapsed element whose
@@ -47,6 +53,13 @@ struct ImproveOptions {
     /// no move lowers the input's minimum scaled Jacobian or inverts an element. The optimiser's
     /// moves keep to it too (HexOptimizationOptions::max_edge_ratio). 0 (off) or >= 1.
     double max_edge_ratio = 20.0;
+    /// The relief of nearly collapsed elements (see `max_edge_ratio`) also takes elements with
+    /// an edge shorter than this fraction of the mesh's median edge, the
+    /// verdict's near-collapsed rule (QualityOptions::near_collapsed_edge_fraction): a thin
+    /// slab under the surface can have edges of 0.04 mm in a mesh of 0.9 mm with an edge ratio
+    /// under 20. Those moves must lengthen the shortest edge around the node without raising
+    /// its largest edge ratio above `max_edge_ratio` (or above what it was). [0, 1); 0: off.
+    double min_edge_fraction = 0.05;
     /// When elements are still inverted after a round (all of the above), or the minimum scaled
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
     /// most this many times: the boundary spread afresh and the optimiser's patience reset often

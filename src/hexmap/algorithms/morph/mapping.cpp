@@ -1,6 +1,8 @@
 #include "hexmap/algorithms/morph/mapping.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 
 #include "hexmap/algorithms/meshing/block_topology.h"
 #include "hexmap/algorithms/morph/harmonic.h"
@@ -196,6 +198,43 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
     r.min_scaled_jacobian_after_spline = fit.min_scaled_jacobian_after_spline;
     r.inverted_after_spline = fit.inverted_after_spline;
     r.repair = fit.repair;
+
+    if (const int first = options.refit_pillow_layer ? pillow_layer_start(blocks) : -1; first >= 0) {
+        clock.start("pillow refit");
+        PillowOptions po;
+        po.thickness = std::clamp(pillow_layer_thickness(blocks, first), 0.02, 0.45);
+        po.refit_beyond_degrees = options.pillow_refit_degrees;
+        BlockStructure refit{pts, blocks.blocks, {}, {}};
+        const double min_before = min_scaled_jacobian(pts, blocks.blocks);
+        const auto inverted_before = blocks_below(pts, blocks.blocks, 0.0).size();
+        r.pillow_refit = refit_pillow_layer(refit, first, target_index, po);
+        std::vector<VertexRole> roles(np, VertexRole::free);
+        for (int v : topo.exterior_vertices)
+            roles[v] = VertexRole::on_surface;
+        const HexOptimizationResult again =
+            optimize_hexes(refit.points, blocks.blocks, roles, &target_index, options.repair, progress);
+        const double min_after = min_scaled_jacobian(refit.points, blocks.blocks);
+        const auto inverted_after = blocks_below(refit.points, blocks.blocks, 0.0).size();
+        r.pillow_refitted = inverted_after < inverted_before ||
+                            (inverted_after == inverted_before && min_after >= std::min(min_before, options.repair.target_quality));
+        char text[300];
+        std::snprintf(text, sizeof text,
+                      "pillow layer refitted (%.2f of the exterior edges deep): at its thinnest %.2f of that, %d of %d "
+                      "inner vertices under half, %d upright left, %d left (no room); blocks inverted %zu -> %zu, worst "
+                      "%.3f -> %.3f%s",
+                      po.thickness, r.pillow_refit.thinnest_before, r.pillow_refit.thin, r.pillow_refit.inner_vertices,
+                      r.pillow_refit.upright, r.pillow_refit.kept, inverted_before, inverted_after, min_before, min_after,
+                      r.pillow_refitted ? "" : "; not kept");
+        report(progress, MessageKind::info, text);
+        if (r.pillow_refitted) {
+            pts = std::move(refit.points);
+            r.repair.sweeps += again.sweeps;
+            r.repair.moves += again.moves;
+            r.repair.min_quality_after = again.min_quality_after;
+            r.repair.inverted_after = again.inverted_after;
+            r.repair.target_reached = again.target_reached;
+        }
+    }
 
     clock.start("checks");
     r.min_scaled_jacobian = min_scaled_jacobian(pts, blocks.blocks);

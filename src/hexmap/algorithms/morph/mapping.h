@@ -13,6 +13,7 @@
 #include "hexmap/algorithms/improvement/untangle.h"
 #include "hexmap/algorithms/morph/morph.h"
 #include "hexmap/algorithms/registration/registration.h"
+#include "hexmap/algorithms/templates/block_templates.h"
 #include "hexmap/core/blocks.h"
 #include "hexmap/core/progress.h"
 #include "hexmap/core/surface.h"
@@ -36,6 +37,23 @@ struct MapOptions {
     /// ones move freely, until every block's scaled Jacobian reaches `repair.target_quality`;
     /// no move raises a block's edge ratio above 20 (or above what it was).
     HexOptimizationOptions repair{0.2, 200, 0.25, 15, false, 20.0};
+    /// When the template ends in a pillow layer (pillow_layer_start, as `hexmap blocks` makes
+    /// it), refit that layer after the fit (refit_pillow_layer, at the template's own median
+    /// thickness, the inner vertices leaning more than `pillow_refit_degrees` or thinner than
+    /// half of it) and repair again; kept unless it leaves more blocks inverted, or as many and
+    /// a lower minimum scaled Jacobian. The spline places the layer's inner vertices as it
+    /// places the rest of the interior, and the layer, a third of a block thick, comes out
+    /// sheared along the surface where the bone differs from the template's: on a cervical
+    /// vertebra mapped from another, the median angle of its edges from the surface normal went
+    /// from 2 to 16 degrees (99th percentile 29 to 52), and its elements sheared flat in
+    /// improvement.
+    bool refit_pillow_layer = true;
+    /// Degrees, see `refit_pillow_layer`; 0: every inner vertex. Measured with the groups'
+    /// templates (verse581 C5 onto 17 cervical vertebrae, verse561 L3 onto 13 lumbar, TLEM2 MRI
+    /// right femur onto 14 femurs): 20 took the passes from 8, 13 and 10 to 9, 13 and 10, and
+    /// the time of the runs to half; 0 (every vertex) left more elements below 0.5 in the raw
+    /// meshes of every femur, and four femur minima fell from 0.50 to 0.10-0.42.
+    double pillow_refit_degrees = 20;
     /// Without a template surface, registration uses points sampled on the exterior block faces:
     /// this many per face side (>= 2).
     int face_samples = 6;
@@ -60,6 +78,9 @@ struct MapResult {
     double min_scaled_jacobian_after_spline = 0;
     int inverted_after_spline = 0;        ///< blocks with scaled Jacobian <= 0 before repair
     HexOptimizationResult repair;
+    /// The template's pillow layer was refitted and kept (MapOptions::refit_pillow_layer).
+    bool pillow_refitted = false;
+    PillowRefit pillow_refit;             ///< what the refit found, if it ran
     double min_scaled_jacobian = 0;       ///< of the final blocks
     std::vector<int> inverted_blocks;     ///< final blocks with scaled Jacobian <= 0 (should be none)
     int exterior_vertices = 0;

@@ -219,6 +219,12 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
         r.thinnest_before = std::min(r.thinnest_before, now);
         if (now < 0.5)
             ++r.thin;
+        if (options.refit_beyond_degrees > 0 && now >= 0.5 &&
+            (pts[o] - pts[v]).normalized().dot(normals[o].normalized()) >=
+                std::cos(options.refit_beyond_degrees * std::numbers::pi / 180.0)) {
+            ++r.upright;
+            continue; // deep enough and upright: stays
+        }
         bool placed = false;
         for (double t = depth; !placed && t > depth * 0.1; t *= 0.6) {
             const Vec3 q = pts[o] - t * normals[o];
@@ -238,6 +244,54 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
         if (!topo.is_exterior[v])
             pts[v] += d[v];
     return r;
+}
+
+int pillow_layer_start(const BlockStructure& blocks)
+{
+    const int nb = static_cast<int>(blocks.blocks.size());
+    if (nb == 0)
+        return -1;
+    const HexTopology topo = hex_topology(blocks.blocks, static_cast<int>(blocks.points.size()));
+    const auto touches = [&](const Hex& h) {
+        return std::any_of(h.begin(), h.end(), [&](int v) { return topo.is_exterior[v] != 0; });
+    };
+    int first = nb;
+    while (first > 0 && touches(blocks.blocks[first - 1]))
+        --first;
+    if (first == nb)
+        return -1;
+    for (int e = 0; e < first; ++e)
+        if (touches(blocks.blocks[e]))
+            return -1; // an earlier block reaches the exterior: no layer of its own
+    for (int e = first; e < nb; ++e)
+        for (int k = 0; k < 4; ++k)
+            if (topo.is_exterior[blocks.blocks[e][k]] || !topo.is_exterior[blocks.blocks[e][k + 4]])
+                return -1;
+    return first;
+}
+
+double pillow_layer_thickness(const BlockStructure& blocks, int first_pillow_block)
+{
+    const int nb = static_cast<int>(blocks.blocks.size());
+    if (first_pillow_block < 0 || first_pillow_block >= nb)
+        return 0;
+    const HexTopology topo = hex_topology(blocks.blocks, static_cast<int>(blocks.points.size()));
+    const std::vector<Vec3>& pts = blocks.points;
+    const std::vector<Vec3> normals = exterior_vertex_normals(pts, topo);
+    const ExteriorEdges edges = exterior_edges(pts, topo);
+    std::vector<double> depth;
+    for (int e = first_pillow_block; e < nb; ++e)
+        for (int k = 0; k < 4; ++k) {
+            const int in = blocks.blocks[e][k], out = blocks.blocks[e][k + 4];
+            const double mean = edges.mean_times(1.0, out);
+            if (mean > 0 && normals[out].squaredNorm() >= 0.25)
+                depth.push_back((pts[out] - pts[in]).dot(normals[out]) / mean);
+        }
+    if (depth.empty())
+        return 0;
+    auto mid = depth.begin() + static_cast<std::ptrdiff_t>(depth.size() / 2);
+    std::nth_element(depth.begin(), mid, depth.end());
+    return std::max(0.0, *mid);
 }
 
 PillowNeed pillow_need(const BlockStructure& blocks, double crease_angle)

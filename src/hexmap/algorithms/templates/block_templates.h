@@ -38,6 +38,10 @@ struct PillowOptions {
     /// vertex, (0, 0.5).
     double thickness = 0.15;
     int layer_nodes = 2; ///< node count through the layer's thickness (>= 2)
+    /// refit_pillow_layer only: an inner vertex at least half the thickness deep under its outer
+    /// one whose edge to it leans less than this from the exterior's normal (degrees) stays
+    /// where it is; 0: every inner vertex is placed.
+    double refit_beyond_degrees = 0;
 };
 
 /// Pillowing (Mitchell & Tautges 1995): a layer of blocks is inserted under the exterior faces
@@ -55,6 +59,8 @@ struct PillowRefit {
     /// Of them, left where they were: no room inside the bone (a wall thinner than the layer),
     /// or no exterior normal or edge at the outer vertex to measure from.
     int kept = 0;
+    /// Of them, left where they were as deep and upright enough (PillowOptions::refit_beyond_degrees).
+    int upright = 0;
     /// Before: the least depth of an inner vertex under its outer one, along the exterior's
     /// normal, as a fraction of the layer's thickness (negative: the layer folded over).
     double thinnest_before = 0;
@@ -76,6 +82,18 @@ struct PillowRefit {
 /// on has an exterior vertex on its inner face.
 PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, const SurfaceIndex& surface,
                                const PillowOptions& options = {});
+
+/// Where a structure ends in a pillow layer: the index of its first pillow block, or -1 if it
+/// has none. A structure has one when the blocks touching its exterior are exactly the last ones,
+/// each with its outer face (vertices 4-7) exterior and its inner face (0-3) interior, as
+/// pillow_blocks and `hexmap blocks` make them; a template drawn by hand (IA-FEMesh's) has none.
+int pillow_layer_start(const BlockStructure& blocks);
+
+/// The median depth of a pillow layer (blocks `first_pillow_block` onwards, see
+/// pillow_layer_start) along the exterior's vertex normals, as a fraction of the mean exterior
+/// edge at the outer vertices: PillowOptions::thickness as the structure has it. 0 if nothing
+/// could be measured.
+double pillow_layer_thickness(const BlockStructure& blocks, int first_pillow_block);
 
 /// Seeds giving about `elements` elements once pillow_blocks (with `options`) has added its
 /// layer: seeds_for_element_count with its target corrected for the layer's elements (three
