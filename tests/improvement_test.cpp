@@ -495,6 +495,11 @@ TEST(ImprovementTest, ShortEdgeUnderTheRatioLimitIsRelieved)
         }
     o.min_edge_fraction = 1.0;
     EXPECT_THROW(improve_mesh(m, idx, {}, o), InvalidInput);
+    o.min_edge_fraction = 0.05;
+    o.relief_sj_fraction = 0;
+    EXPECT_THROW(improve_mesh(m, idx, {}, o), InvalidInput);
+    o.relief_sj_fraction = 1.5;
+    EXPECT_THROW(improve_mesh(m, idx, {}, o), InvalidInput);
 }
 
 // A mesh whose top face lies 0.5 mm above the cube's and whose top layer is 0.3 mm thick:

@@ -421,6 +421,9 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     if (!(options.max_edge_ratio == 0 || options.max_edge_ratio >= 1))
         throw InvalidInput("improvement: max_edge_ratio must be 0 (off) or >= 1, got " +
                            std::to_string(options.max_edge_ratio));
+    if (!(options.relief_sj_fraction > 0 && options.relief_sj_fraction <= 1))
+        throw InvalidInput("improvement: relief_sj_fraction must be in (0, 1], got " +
+                           std::to_string(options.relief_sj_fraction));
     if (!(options.min_edge_fraction >= 0 && options.min_edge_fraction < 1))
         throw InvalidInput("improvement: min_edge_fraction must be in [0, 1), got " +
                            std::to_string(options.min_edge_fraction));
@@ -629,14 +632,15 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
             incident[v].push_back(e);
     const double short_edge = options.min_edge_fraction > 0 ? options.min_edge_fraction * median_edge(mesh) : 0.0;
     if (options.max_edge_ratio > 0 || short_edge > 0) {
-        // Quality may not fall below the goal, nor below the input's minimum, nor below the
-        // mesh's minimum where that is lower.
+        // Quality may not fall below `relief_sj_fraction` of the goal, nor below the input's
+        // minimum, nor below the mesh's minimum where that is lower.
         double min_sj = 0;
         int inverted = 0;
         min_and_inverted(mesh, min_sj, inverted);
-        r.collapse_relief_moves =
-            relieve_collapsed(mesh, on, incident, surface, options.max_edge_ratio,
-                              std::min(min_sj, std::max(options.target_min_sj, r.min_sj_input)), 10, short_edge);
+        r.collapse_relief_moves = relieve_collapsed(
+            mesh, on, incident, surface, options.max_edge_ratio,
+            std::min(min_sj, std::max(options.relief_sj_fraction * options.target_min_sj, r.min_sj_input)), 10,
+            short_edge);
         if (r.collapse_relief_moves > 0) {
             min_and_inverted(mesh, r.min_sj_after, r.inverted_after);
             list_below_goal(mesh, options.target_min_sj, r);

@@ -60,6 +60,12 @@ struct ImproveOptions {
     /// under 20. Those moves must lengthen the shortest edge around the node without raising
     /// its largest edge ratio above `max_edge_ratio` (or above what it was). [0, 1); 0: off.
     double min_edge_fraction = 0.05;
+    /// The relief after the rounds may take the elements around a node down to this fraction of
+    /// `target_min_sj` (not below the mesh's minimum if that is lower, nor below the input's):
+    /// a nearly collapsed element fails the verdict, a minimum of 0.35 instead of 0.5 does not
+    /// (its goal is 0.3). Held at the goal, the relief left an element of edge ratio 24.7 (a
+    /// 0.05 mm edge on the surface) in a mesh of minimum 0.500. (0, 1].
+    double relief_sj_fraction = 0.7;
     /// When elements are still inverted after a round (all of the above), or the minimum scaled
     /// Jacobian is still below `restart_below_sj`, start another from the best mesh so far, at
     /// most this many times: the boundary spread afresh and the optimiser's patience reset often
