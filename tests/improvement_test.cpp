@@ -66,6 +66,20 @@ ImproveOptions one_sweep_options()
     return o;
 }
 
+/// Options under which improvement does little but relieve nearly collapsed elements: no
+/// spreading or gap closing, a goal so low that the optimiser has nothing to do, no restarts,
+/// no global smoothing.
+ImproveOptions relief_only_options()
+{
+    ImproveOptions o;
+    o.coverage_passes = 0;
+    o.gap_distance = 0;
+    o.target_min_sj = 0.01;
+    o.restarts = 0;
+    o.global_smoothing = false;
+    return o;
+}
+
 // Eight hexes around one free vertex, the other 26 fixed: a tangle (5 hexes inverted) that the
 // gradient and compass moves alone leave with 4 inverted (minimum -0.047), each of their moves
 // lowering some corner, while the vertex's own linear program finds where all are positive.
@@ -414,13 +428,8 @@ TEST(ImprovementTest, NearlyCollapsedElementsAreRelieved)
     };
     ASSERT_GT(largest_ratio(squeezed), 30.0);
     ASSERT_GT(min_sj(squeezed), 0.0);
-    ImproveOptions o;
-    o.coverage_passes = 0;
-    o.gap_distance = 0;
-    o.target_min_sj = 0.01; // the optimiser has nothing to do
-    o.restarts = 0;
+    ImproveOptions o = relief_only_options();
     o.max_edge_ratio = 0;
-    o.global_smoothing = false; // the relief alone
     o.min_edge_fraction = 0;
     HexMesh without = squeezed;
     const ImproveResult r0 = improve_mesh(without, idx, {}, o);
@@ -471,13 +480,8 @@ TEST(ImprovementTest, ShortEdgeUnderTheRatioLimitIsRelieved)
     ASSERT_NEAR(short0, 0.06, 1e-9);
     ASSERT_LT(ratio0, 20.0);
     ASSERT_GT(min_sj(m), 0.2);
-    ImproveOptions o;
-    o.coverage_passes = 0;
-    o.gap_distance = 0;
-    o.target_min_sj = 0.01; // the optimiser has nothing to do
-    o.restarts = 0;
-    o.global_smoothing = false; // the relief alone
-    o.min_edge_fraction = 0;    // the ratio rule alone
+    ImproveOptions o = relief_only_options();
+    o.min_edge_fraction = 0; // the ratio rule alone
     HexMesh ratio_only = m;
     EXPECT_EQ(improve_mesh(ratio_only, idx, {}, o).collapse_relief_moves, 0);
     EXPECT_NEAR(shortest_and_ratio(ratio_only).first, 0.06, 1e-9);
