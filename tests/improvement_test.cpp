@@ -493,10 +493,9 @@ TEST(ImprovementTest, ShortEdgeUnderTheRatioLimitIsRelieved)
     EXPECT_GE(short1, 0.1);
     EXPECT_LE(ratio1, 20.0);
     EXPECT_EQ(inverted_count(relieved), 0);
-    for (const Vec3& p : relieved.points) // boundary nodes stay on the box
-        if (p.z() > 7.99) {
-            EXPECT_NEAR(p.z(), 8.0, 1e-9);
-        }
+    const HexTopology topo = hex_topology(relieved.elements, static_cast<int>(relieved.points.size()));
+    for (int v : topo.exterior_vertices) // boundary nodes stay on the box
+        EXPECT_LT(idx.closest_point(relieved.points[v]).distance, 1e-9) << "node " << v;
     o.min_edge_fraction = 1.0;
     EXPECT_THROW(improve_mesh(m, idx, {}, o), InvalidInput);
     o.min_edge_fraction = 0.05;

@@ -191,6 +191,11 @@ TEST(PillowRefitTest, BadInputIsRefused)
     EXPECT_THROW(refit_pillow_layer(b, -1, idx), InvalidInput);
     EXPECT_THROW(refit_pillow_layer(b, static_cast<int>(b.blocks.size()) + 1, idx), InvalidInput);
     EXPECT_THROW(refit_pillow_layer(b, 0, idx), InvalidInput) << "core blocks taken for pillow blocks";
+    PillowOptions leaning;
+    leaning.refit_beyond_degrees = 90;
+    EXPECT_THROW(refit_pillow_layer(b, 8, idx, leaning), InvalidInput);
+    leaning.refit_beyond_degrees = -1;
+    EXPECT_THROW(refit_pillow_layer(b, 8, idx, leaning), InvalidInput);
 }
 
 TEST(PillowRefitTest, LayerOfAPillowedStructureIsFound)
@@ -207,6 +212,10 @@ TEST(PillowRefitTest, LayerOfAPillowedStructureIsFound)
     BlockStructure shuffled = b;
     std::rotate(shuffled.blocks.begin(), shuffled.blocks.begin() + 1, shuffled.blocks.end());
     EXPECT_EQ(pillow_layer_start(shuffled), -1);
+    // A pillow block moved in front of the core: an earlier block reaches the exterior.
+    BlockStructure front = b;
+    std::rotate(front.blocks.begin(), front.blocks.end() - 1, front.blocks.end());
+    EXPECT_EQ(pillow_layer_start(front), -1);
     // A pillow block turned over (outer face first) is no pillow block.
     BlockStructure turned = b;
     Hex& h = turned.blocks.back();
@@ -261,7 +270,8 @@ TEST(PillowRefitTest, MappedPillowLayerStandsOnTheSurfaceAgain)
     std::cout << "pillow edges leaning over 20 / 30 degrees, of " << left.size() << ": template " << over(in_template, 20)
               << " / " << over(in_template, 30) << ", mapped " << over(left, 20) << " / " << over(left, 30)
               << ", mapped and refitted " << over(refit, 20) << " / " << over(refit, 30) << "\n";
-    EXPECT_FALSE(a.pillow_refitted);
+    EXPECT_FALSE(a.pillow_refit_ran);
+    EXPECT_TRUE(b.pillow_refit_ran);
     EXPECT_TRUE(b.pillow_refitted);
     EXPECT_GT(b.pillow_refit.inner_vertices, 0);
     EXPECT_GT(b.pillow_refit.upright, 0) << "the upright inner vertices stay";
@@ -297,6 +307,7 @@ TEST(MappingTest, BoxOntoEllipsoidEndToEnd)
     EXPECT_TRUE(r.inverted_blocks.empty());
     EXPECT_LT(r.max_exterior_distance, 1e-3 * r.target_diagonal);
     EXPECT_EQ(r.blocks.seeds, b.seeds);
+    EXPECT_FALSE(r.pillow_refit_ran) << "box blocks have no pillow layer";
 }
 
 struct PhalanxCase {

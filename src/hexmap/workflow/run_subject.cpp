@@ -542,10 +542,12 @@ RunOutcome run_subject(const RunOptions& a, const ProgressCallback& progress)
                      {"max_exterior_distance_mm", r.map.max_exterior_distance},
                      {"pillow_layer_added", r.pillowed},
                      {"pillow_layer_refit",
-                      {{"kept", r.map.pillow_refitted},
-                       {"inner_vertices", r.map.pillow_refit.inner_vertices},
-                       {"upright_left", r.map.pillow_refit.upright},
-                       {"no_room_left", r.map.pillow_refit.kept}}}};
+                      r.map.pillow_refit_ran
+                          ? json{{"kept", r.map.pillow_refitted},
+                                 {"inner_vertices", r.map.pillow_refit.inner_vertices},
+                                 {"upright_left", r.map.pillow_refit.upright},
+                                 {"left_no_room_or_normal", r.map.pillow_refit.kept}}
+                          : json(nullptr)}};
     rep["nodes"] = r.mesh.mesh.points.size();
     rep["elements"] = r.mesh.mesh.elements.size();
     rep["connectivity_hash"] = out.connectivity_hash;

@@ -17,15 +17,20 @@ namespace hexmap {
 
 namespace {
 
-void min_and_inverted(const HexMesh& m, double& min_sj, int& inverted)
+void min_and_inverted(const std::vector<Vec3>& points, const std::vector<Hex>& elements, double& min_sj, int& inverted)
 {
     min_sj = 1;
     inverted = 0;
-    for (const Hex& h : m.elements) {
-        const double q = hex_scaled_jacobian(hex::corners_of(m.points, h));
+    for (const Hex& h : elements) {
+        const double q = hex_scaled_jacobian(hex::corners_of(points, h));
         min_sj = std::min(min_sj, q);
         inverted += q <= 0;
     }
+}
+
+void min_and_inverted(const HexMesh& m, double& min_sj, int& inverted)
+{
+    min_and_inverted(m.points, m.elements, min_sj, inverted);
 }
 
 double worst_around(const HexMesh& m, const std::vector<int>& elements)
@@ -138,13 +143,12 @@ void list_below_goal(const HexMesh& mesh, double target, ImproveResult& r)
         r.below_goal.push_back(bad[i].second);
 }
 
-/// Shortest edge of the elements `elements` (mm).
-double shortest_edge_around(const HexMesh& m, const std::vector<int>& elements)
+/// Shortest edge at node v (mm), to its edge neighbours `neighbours`.
+double shortest_edge_at(const HexMesh& m, const std::vector<int>& neighbours, int v)
 {
     double w = std::numeric_limits<double>::infinity();
-    for (int e : elements)
-        for (const auto& ed : hex::edges)
-            w = std::min(w, (m.points[m.elements[e][ed[0]]] - m.points[m.elements[e][ed[1]]]).norm());
+    for (int u : neighbours)
+        w = std::min(w, (m.points[u] - m.points[v]).norm());
     return w;
 }
 
@@ -163,9 +167,10 @@ double median_edge(const HexMesh& m)
     std::vector<double> l(keys.size());
     for (size_t i = 0; i < keys.size(); ++i)
         l[i] = (m.points[keys[i].first] - m.points[keys[i].second]).norm();
-    const auto mid = l.begin() + static_cast<std::ptrdiff_t>((l.size() - 1) / 2);
-    std::nth_element(l.begin(), mid, l.end());
-    return *mid;
+    // As the verdict's median (quality.h): the middle one, or the mean of the two middle ones.
+    std::sort(l.begin(), l.end());
+    const size_t n = l.size();
+    return n % 2 == 1 ? l[n / 2] : 0.5 * (l[n / 2 - 1] + l[n / 2]);
 }
 
 /// Relief of nearly collapsed elements (see ImproveOptions::max_edge_ratio and
@@ -194,7 +199,8 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                     shortest = {h[ed[0]], h[ed[1]]};
                 }
             const bool too_short = best < short_edge;
-            if (!too_short && !(limit > 0 && hex_edge_ratio(hex::corners_of(m.points, h)) > limit))
+            const bool too_stretched = limit > 0 && hex_edge_ratio(hex::corners_of(m.points, h)) > limit;
+            if (!too_short && !too_stretched)
                 continue;
             for (const int v : shortest) {
                 Vec3 mean = Vec3::Zero();
@@ -209,7 +215,9 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                 mean /= count;
                 const Vec3 x0 = m.points[v];
                 const double ratio0 = largest_edge_ratio_around(m, incident[v]);
-                const double short0 = shortest_edge_around(m, incident[v]);
+                const int other = v == shortest[0] ? shortest[1] : shortest[0];
+                const auto edge = [&] { return (m.points[v] - m.points[other]).norm(); };
+                const double edge0 = edge(), short_at0 = shortest_edge_at(m, neighbours[v], v);
                 const double local = worst_around(m, incident[v]);
                 const int inverted0 = inverted_around(m, incident[v]);
                 // Not below the floor, nor below where the node's elements are; and a node whose
@@ -222,16 +230,20 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
                 std::vector<Vec3> tries;
                 for (const double f : {1.0, 0.5, 0.25})
                     tries.push_back(x0 + f * (mean - x0));
-                const int other = v == shortest[0] ? shortest[1] : shortest[0];
                 if (too_short && best > 0)
                     for (const double f : {2.0, 1.5, 1.1})
                         tries.push_back(m.points[other] + (f * short_edge / best) * (x0 - m.points[other]));
                 bool done = false;
                 for (const Vec3& x : tries) {
                     m.points[v] = on[v] ? surface.closest_point(x).point : x;
+                    // A stretched element: the ratio around the node falls. A short edge: it
+                    // grows, no edge at the node gets shorter than the shortest there was, and
+                    // the ratio does not rise above the limit (or above what it was).
                     const double ratio = largest_edge_ratio_around(m, incident[v]);
-                    const bool eased = ratio < ratio0 || (too_short && shortest_edge_around(m, incident[v]) > short0 &&
-                                                          ratio <= std::max(limit, ratio0));
+                    const bool eased =
+                        (too_stretched && ratio < ratio0) ||
+                        (too_short && edge() > edge0 && shortest_edge_at(m, neighbours[v], v) >= short_at0 &&
+                         ratio <= std::max(limit, ratio0));
                     if (eased && worst_around(m, incident[v]) >= sj_floor && inverted_around(m, incident[v]) <= inverted0) {
                         done = true;
                         break;
@@ -254,6 +266,42 @@ int relieve_collapsed(HexMesh& m, const std::vector<char>& on, const std::vector
 } // namespace
 
 namespace {
+
+/// The interior nodes (not `on`) follow the moves of the surface nodes from `input` as a
+/// harmonic field (ImproveOptions::carry_interior); kept when fewer elements are inverted, or as
+/// many and the minimum is higher, and then `min_sj` and `inverted` are updated.
+void carry_interior(HexMesh& mesh, const std::vector<Vec3>& input, const std::vector<char>& on, double& min_sj,
+                    int& inverted, const ProgressCallback& progress)
+{
+    std::vector<Vec3> d(mesh.points.size(), Vec3::Zero());
+    bool moved = false;
+    for (size_t i = 0; i < on.size(); ++i)
+        if (on[i]) {
+            d[i] = mesh.points[i] - input[i];
+            moved = moved || d[i] != Vec3::Zero();
+        }
+    if (!moved)
+        return;
+    const WeightedNeighbours w = hex_laplacian_neighbours(input, mesh.elements);
+    spread_harmonically(d, w.neighbours, w.weights, on);
+    std::vector<Vec3> carried = mesh.points;
+    for (size_t i = 0; i < on.size(); ++i)
+        if (!on[i])
+            carried[i] = input[i] + d[i];
+    double q = 0;
+    int n = 0;
+    min_and_inverted(carried, mesh.elements, q, n);
+    const bool kept = n < inverted || (n == inverted && q > min_sj);
+    report(progress, MessageKind::info,
+           "interior carried along with the surface nodes: min scaled Jacobian " + std::to_string(min_sj) + " -> " +
+               std::to_string(q) + ", inverted " + std::to_string(inverted) + " -> " + std::to_string(n) +
+               (kept ? "" : "; not kept"));
+    if (kept) {
+        mesh.points = std::move(carried);
+        min_sj = q;
+        inverted = n;
+    }
+}
 
 /// One round: boundary onto the surface, coverage relaxation, gap closing, optimisation, gap
 /// closing again with a second optimisation; `lp_moves` for the optimiser's polishing.
@@ -327,32 +375,8 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
     gaps();
     int inv = 0;
     min_and_inverted(mesh, r.min_sj_before, inv);
-    if (options.carry_interior) {
-        // The interior follows the slide of the surface nodes as a harmonic field.
-        std::vector<Vec3> d(mesh.points.size(), Vec3::Zero());
-        for (size_t i = 0; i < on.size(); ++i)
-            if (on[i])
-                d[i] = mesh.points[i] - input[i];
-        const WeightedNeighbours w = hex_laplacian_neighbours(input, mesh.elements);
-        spread_harmonically(d, w.neighbours, w.weights, on);
-        HexMesh carried = mesh;
-        for (size_t i = 0; i < on.size(); ++i)
-            if (!on[i])
-                carried.points[i] = input[i] + d[i];
-        double q = 0;
-        int n = 0;
-        min_and_inverted(carried, q, n);
-        const bool kept = n < inv || (n == inv && q > r.min_sj_before);
-        report(progress, MessageKind::info,
-               "interior carried along with the surface nodes: min scaled Jacobian " + std::to_string(r.min_sj_before) +
-                   " -> " + std::to_string(q) + ", inverted " + std::to_string(inv) + " -> " + std::to_string(n) +
-                   (kept ? "" : "; not kept"));
-        if (kept) {
-            mesh.points = std::move(carried.points);
-            r.min_sj_before = q;
-            inv = n;
-        }
-    }
+    if (options.carry_interior)
+        carry_interior(mesh, input, on, r.min_sj_before, inv, progress);
     report(progress, MessageKind::info,
            "boundary put on the surface, spread and gaps closed: min scaled Jacobian " +
                std::to_string(r.min_sj_before) + ", " + std::to_string(inv) + " inverted before optimisation");

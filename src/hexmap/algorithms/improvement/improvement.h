@@ -57,11 +57,13 @@ struct ImproveOptions {
     /// an edge shorter than this fraction of the mesh's median edge, the
     /// verdict's near-collapsed rule (QualityOptions::near_collapsed_edge_fraction): a thin
     /// slab under the surface can have edges of 0.04 mm in a mesh of 0.9 mm with an edge ratio
-    /// under 20. Those moves must lengthen the shortest edge around the node without raising
-    /// its largest edge ratio above `max_edge_ratio` (or above what it was). [0, 1); 0: off.
+    /// under 20. Those moves must lengthen that edge, leave no edge at the node shorter than the
+    /// shortest there was, and not raise the largest edge ratio around the node above
+    /// `max_edge_ratio` (or above what it was). [0, 1); 0: off.
     double min_edge_fraction = 0.05;
-    /// The relief after the rounds may take the elements around a node down to this fraction of
-    /// `target_min_sj` (not below the mesh's minimum if that is lower, nor below the input's):
+    /// The relief after the rounds (not the one within global smoothing, which keeps to the
+    /// goal) may take the elements around a node down to this fraction of `target_min_sj` (not
+    /// below the mesh's minimum if that is lower, nor below the input's):
     /// a nearly collapsed element fails the verdict, a minimum of 0.35 instead of 0.5 does not
     /// (its goal is 0.3). Held at the goal, the relief left an element of edge ratio 24.7 (a
     /// 0.05 mm edge on the surface) in a mesh of minimum 0.500. (0, 1].

@@ -199,10 +199,15 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
     r.inverted_after_spline = fit.inverted_after_spline;
     r.repair = fit.repair;
 
-    if (const int first = options.refit_pillow_layer ? pillow_layer_start(blocks) : -1; first >= 0) {
+    const int first_pillow = options.refit_pillow_layer ? pillow_layer_start(blocks) : -1;
+    // A layer whose depth cannot be measured on the template (folded there) is left as mapped.
+    const double pillow_depth = first_pillow >= 0 ? pillow_layer_thickness(blocks, first_pillow) : 0.0;
+    if (first_pillow >= 0 && pillow_depth >= 0.02) {
+        const int first = first_pillow;
         clock.start("pillow refit");
+        r.pillow_refit_ran = true;
         PillowOptions po;
-        po.thickness = std::clamp(pillow_layer_thickness(blocks, first), 0.02, 0.45);
+        po.thickness = std::min(pillow_depth, 0.45);
         po.refit_beyond_degrees = options.pillow_refit_degrees;
         BlockStructure refit{pts, blocks.blocks, {}, {}};
         const double min_before = min_scaled_jacobian(pts, blocks.blocks);
@@ -215,6 +220,8 @@ MapResult map_blocks(const BlockStructure& blocks, const TriangleSurface& target
             optimize_hexes(refit.points, blocks.blocks, roles, &target_index, options.repair, progress);
         const double min_after = min_scaled_jacobian(refit.points, blocks.blocks);
         const auto inverted_after = blocks_below(refit.points, blocks.blocks, 0.0).size();
+        // Kept unless more blocks invert, or as many and the worst block ends below where it
+        // was and below the repair's target.
         r.pillow_refitted = inverted_after < inverted_before ||
                             (inverted_after == inverted_before && min_after >= std::min(min_before, options.repair.target_quality));
         char text[300];

@@ -41,7 +41,9 @@ struct MapOptions {
     /// it), refit that layer after the fit (refit_pillow_layer, at the template's own median
     /// thickness, the inner vertices leaning more than `pillow_refit_degrees` or thinner than
     /// half of it) and repair again; kept unless it leaves more blocks inverted, or as many and
-    /// a lower minimum scaled Jacobian. The spline places the layer's inner vertices as it
+    /// a worst block below where it was and below the repair's target (`repair`, 0.2). A layer
+    /// whose depth the template does not show (under 0.02 of its edges) is left as mapped. The
+    /// spline places the layer's inner vertices as it
     /// places the rest of the interior, and the layer, a third of a block thick, comes out
     /// sheared along the surface where the bone differs from the template's: on a cervical
     /// vertebra mapped from another, the median angle of its edges from the surface normal went
@@ -78,8 +80,9 @@ struct MapResult {
     double min_scaled_jacobian_after_spline = 0;
     int inverted_after_spline = 0;        ///< blocks with scaled Jacobian <= 0 before repair
     HexOptimizationResult repair;
-    /// The template's pillow layer was refitted and kept (MapOptions::refit_pillow_layer).
-    bool pillow_refitted = false;
+    /// The template's pillow layer was refitted (MapOptions::refit_pillow_layer)...
+    bool pillow_refit_ran = false;
+    bool pillow_refitted = false;         ///< ... and the refit was kept
     PillowRefit pillow_refit;             ///< what the refit found, if it ran
     double min_scaled_jacobian = 0;       ///< of the final blocks
     std::vector<int> inverted_blocks;     ///< final blocks with scaled Jacobian <= 0 (should be none)

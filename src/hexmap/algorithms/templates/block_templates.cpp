@@ -181,6 +181,9 @@ PillowRefit refit_pillow_layer(BlockStructure& blocks, int first_pillow_block, c
 {
     if (!(options.thickness > 0 && options.thickness < 0.5))
         throw InvalidInput("pillow refit: thickness must be in (0, 0.5)");
+    if (!(options.refit_beyond_degrees >= 0 && options.refit_beyond_degrees < 90))
+        throw InvalidInput("pillow refit: refit_beyond_degrees must be in [0, 90), got " +
+                           std::to_string(options.refit_beyond_degrees));
     const int np = static_cast<int>(blocks.points.size());
     const int nb = static_cast<int>(blocks.blocks.size());
     if (first_pillow_block < 0 || first_pillow_block > nb)

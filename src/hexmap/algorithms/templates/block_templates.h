@@ -40,7 +40,7 @@ struct PillowOptions {
     int layer_nodes = 2; ///< node count through the layer's thickness (>= 2)
     /// refit_pillow_layer only: an inner vertex at least half the thickness deep under its outer
     /// one whose edge to it leans less than this from the exterior's normal (degrees) stays
-    /// where it is; 0: every inner vertex is placed.
+    /// where it is; 0: every inner vertex is placed. [0, 90).
     double refit_beyond_degrees = 0;
 };
 
