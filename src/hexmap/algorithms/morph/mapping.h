@@ -54,7 +54,8 @@ struct MapOptions {
     /// templates (verse581 C5 onto 17 cervical vertebrae, verse561 L3 onto 13 lumbar, TLEM2 MRI
     /// right femur onto 14 femurs): 20 took the passes from 8, 13 and 10 to 9, 13 and 10, and
     /// the time of the runs to half; 0 (every vertex) left more elements below 0.5 in the raw
-    /// meshes of every femur, and four femur minima fell from 0.50 to 0.10-0.42.
+    /// meshes of every femur, and four femur minima fell (ICL 0.50 to 0.10, gait2392 0.50 to
+    /// 0.39, MC22 left 0.49 to 0.43, TLEM2 MRI left 0.50 to 0.48).
     double pillow_refit_degrees = 20;
     /// Without a template surface, registration uses points sampled on the exterior block faces:
     /// this many per face side (>= 2).
