@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <iostream>
+#include <limits>
 #include <random>
 #include <utility>
 
@@ -704,6 +705,64 @@ TEST(ImprovementTest, OptimiserMovesKeepTheEdgeRatioLimit)
     EXPECT_GE(above_without, 8);
     HexOptimizationOptions bad;
     bad.max_edge_ratio = 0.5;
+    std::vector<Vec3> p = test::blocks_on_ellipsoid(idx).points;
+    EXPECT_THROW(optimize_hexes(p, test::blocks_on_ellipsoid(idx).blocks, {}, nullptr, bad), InvalidInput);
+}
+
+// The verdict calls an element with an edge under 5% of the median edge nearly collapsed, and
+// its scaled Jacobian does not show it. With min_edge_length, no optimiser move takes an edge
+// below that floor, or below the length it started with if that was shorter.
+TEST(ImprovementTest, OptimiserMovesKeepTheEdgeLengthFloor)
+{
+    const TriangleSurface ell = test::make_ellipsoid(6, 5, 4);
+    const SurfaceIndex idx(ell);
+    const auto lengths = [](const std::vector<Vec3>& p, const std::vector<Hex>& hexes) {
+        std::vector<double> l;
+        for (const Hex& h : hexes)
+            for (const auto& ed : hex::edges)
+                l.push_back((p[h[ed[0]]] - p[h[ed[1]]]).norm());
+        return l;
+    };
+    int shortened_without = 0;
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+        BlockStructure b = test::blocks_on_ellipsoid(idx);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-0.8, 0.8);
+        const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+        std::vector<VertexRole> roles(b.points.size(), VertexRole::free);
+        for (int v : t.exterior_vertices)
+            roles[v] = VertexRole::on_surface;
+        for (size_t v = 0; v < b.points.size(); ++v) {
+            b.points[v] += Vec3(u(rng), u(rng), u(rng));
+            if (roles[v] == VertexRole::on_surface)
+                b.points[v] = idx.closest_point(b.points[v]).point;
+        }
+        const std::vector<double> start = lengths(b.points, b.blocks);
+        std::vector<double> sorted = start;
+        std::sort(sorted.begin(), sorted.end());
+        const double floor = sorted[sorted.size() / 10]; // a tenth of the edges start shorter
+        std::vector<Vec3> free = b.points, limited = b.points;
+        HexOptimizationOptions o;
+        o.target_quality = 0.9;
+        const HexOptimizationResult rf = optimize_hexes(free, b.blocks, roles, &idx, o);
+        o.min_edge_length = floor;
+        const HexOptimizationResult rl = optimize_hexes(limited, b.blocks, roles, &idx, o);
+        const std::vector<double> after_free = lengths(free, b.blocks), after = lengths(limited, b.blocks);
+        bool below = false;
+        for (size_t k = 0; k < start.size(); ++k) {
+            below = below || after_free[k] < std::min(floor, start[k]) - 1e-12;
+            EXPECT_GE(after[k], std::min(floor, start[k]) - 1e-12) << "draw " << seed << ", edge " << k;
+        }
+        shortened_without += below ? 1 : 0;
+        EXPECT_EQ(rl.inverted_after, 0) << "draw " << seed;
+        // A floor this high (a tenth of the edges start below it) costs some quality (measured:
+        // 0.43-0.50 against 0.51-0.66 without), but the optimiser still works.
+        EXPECT_GT(rl.min_quality_after, rl.min_quality_before + 0.1) << "draw " << seed;
+        EXPECT_GT(rl.min_quality_after, rf.min_quality_after - 0.25) << "draw " << seed;
+    }
+    EXPECT_GE(shortened_without, 4) << "the optimiser no longer shortens edges here: this test needs another case";
+    HexOptimizationOptions bad;
+    bad.min_edge_length = -1;
     std::vector<Vec3> p = test::blocks_on_ellipsoid(idx).points;
     EXPECT_THROW(optimize_hexes(p, test::blocks_on_ellipsoid(idx).blocks, {}, nullptr, bad), InvalidInput);
 }

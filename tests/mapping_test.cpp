@@ -250,6 +250,7 @@ TEST(PillowRefitTest, MappedPillowLayerStandsOnTheSurfaceAgain)
     const TriangleSurface own = test::make_ellipsoid(40, 20, 15, 32, 64);
     VoxelOptions vo;
     vo.block_size = 8;
+    vo.polish_sj = 0; // polished, its layer leans less after the mapping (over 30 degrees: 5, not 28)
     const BlockStructure tmpl = make_voxel_blocks(own, vo).blocks;
     const int first = pillow_layer_start(tmpl);
     ASSERT_GT(first, 0);

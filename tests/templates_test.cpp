@@ -107,6 +107,7 @@ TEST(VoxelBlocksTest, flat_ellipsoid_first_grid_poor_but_not_inverted)
     VoxelOptions o;
     o.block_size = 3;
     o.try_shifted_grids = false;
+    o.polish_sj = 0; // the choice of grid is the point here; the polish comes after it
     const VoxelBlocksResult first = make_voxel_blocks(s, o);
     ASSERT_EQ(first.inverted_blocks, 0);
     ASSERT_GT(first.poor_blocks, 0) << "the first grid fits without poor blocks: this test needs another case";
@@ -134,6 +135,44 @@ TEST(VoxelBlocksTest, flat_ellipsoid_first_grid_poor_but_not_inverted)
     EXPECT_EQ(only_inverted.blocks.points, first.blocks.points);
 }
 
+// The fit repairs blocks only up to a scaled Jacobian of 0.2; a template is made once and
+// mapped onto many bones, and its blocks need room for the deformation of the mapping. Polished
+// on their own bone (the inside only), the blocks come out better.
+TEST(VoxelBlocksTest, TemplateIsPolishedOnItsOwnBone)
+{
+    const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
+    VoxelOptions o;
+    o.block_size = 8;
+    o.try_shifted_grids = false;
+    o.polish_sj = 0;
+    const VoxelBlocksResult rough = make_voxel_blocks(s, o);
+    o.polish_sj = 0.5;
+    const VoxelBlocksResult r = make_voxel_blocks(s, o);
+    const auto below = [](const BlockStructure& b, double q) {
+        return static_cast<int>(blocks_below(b.points, b.blocks, q).size());
+    };
+    ASSERT_EQ(rough.inverted_blocks, 0);
+    ASSERT_GT(below(rough.blocks, 0.5), 0) << "every block is good without polishing: this test needs another case";
+    ASSERT_EQ(r.blocks.blocks, rough.blocks.blocks);
+    EXPECT_EQ(r.blocks.seeds, rough.blocks.seeds);
+    EXPECT_EQ(r.inverted_blocks, 0);
+    EXPECT_GT(r.min_scaled_jacobian, rough.min_scaled_jacobian + 0.05);
+    EXPECT_LT(below(r.blocks, 0.5), below(rough.blocks, 0.5));
+    EXPECT_LE(r.max_edge_ratio, o.poor_block_edge_ratio);
+    // The exterior vertices stay where the fit put them, on the surface: only the inside moves.
+    const HexTopology t = hex_topology(r.blocks.blocks, static_cast<int>(r.blocks.points.size()));
+    int interior_moved = 0;
+    for (size_t v = 0; v < r.blocks.points.size(); ++v)
+        if (t.is_exterior[v])
+            EXPECT_EQ(r.blocks.points[v], rough.blocks.points[v]) << "vertex " << v;
+        else
+            interior_moved += r.blocks.points[v] != rough.blocks.points[v] ? 1 : 0;
+    EXPECT_GT(interior_moved, 0);
+    std::printf("ellipsoid in 8 mm cubes: min SJ %.3f -> %.3f, blocks below 0.5 %d -> %d of %zu\n",
+                rough.min_scaled_jacobian, r.min_scaled_jacobian, below(rough.blocks, 0.5), below(r.blocks, 0.5),
+                r.blocks.blocks.size());
+}
+
 TEST(VoxelBlocksTest, RejectsUnusableOptions)
 {
     VoxelOptions o;
@@ -155,6 +194,9 @@ TEST(VoxelBlocksTest, RejectsUnusableOptions)
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     o.poor_block_sj = 0.1;
     o.poor_block_edge_ratio = 0.5;
+    EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.poor_block_edge_ratio = 20;
+    o.polish_sj = 1;
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
     EXPECT_THROW(make_voxel_blocks(TriangleSurface{}, VoxelOptions{}), InvalidInput);
 }

@@ -115,8 +115,12 @@ public:
             colour_groups_[c].push_back(static_cast<int>(v));
         }
         start_edge_.resize(p.size());
-        for (size_t v = 0; v < p.size(); ++v)
+        start_length_.resize(p.size());
+        for (size_t v = 0; v < p.size(); ++v) {
             start_edge_[v] = min_incident_edge(static_cast<int>(v));
+            for (int u : edge_neighbours_[v])
+                start_length_[v].push_back((p[v] - p[u]).norm());
+        }
     }
 
     [[nodiscard]] double hex_min(int e) const
@@ -190,6 +194,12 @@ public:
         local(v, energy, worst, cap > 0 ? &ratio : nullptr);
         if (min_incident_edge(v) < 0.25 * start_edge_[v])
             return false;
+        if (opt_.min_edge_length > 0) {
+            const std::vector<int>& nb = edge_neighbours_[v];
+            for (size_t k = 0; k < nb.size(); ++k)
+                if ((pts_[v] - pts_[nb[k]]).norm() < std::min(opt_.min_edge_length, start_length_[v][k]))
+                    return false;
+        }
         return cap <= 0 || ratio <= cap;
     }
 
@@ -586,6 +596,7 @@ private:
     std::vector<std::vector<int>> incident_;
     bool scaled_energy_ = false;
     std::vector<double> start_edge_; // shortest edge at each vertex before optimisation, mm
+    std::vector<std::vector<double>> start_length_; // per edge_neighbours_ entry: its length then, mm
     std::vector<std::vector<int>> edge_neighbours_;
     std::vector<std::vector<int>> colour_groups_; // vertex ids per colour, ascending
 };
@@ -601,6 +612,9 @@ HexOptimizationResult optimize_hexes(std::vector<Vec3>& points, const std::vecto
                            std::to_string(points.size()) + " points");
     if (!surface && std::find(roles.begin(), roles.end(), VertexRole::on_surface) != roles.end())
         throw InvalidInput("hex optimisation: vertices on a surface need the surface");
+    if (!(options.min_edge_length >= 0))
+        throw InvalidInput("hex optimisation: min_edge_length must be >= 0, got " +
+                           std::to_string(options.min_edge_length));
     if (!(options.max_edge_ratio == 0 || options.max_edge_ratio >= 1))
         throw InvalidInput("hex optimisation: max_edge_ratio must be 0 (no limit) or >= 1, got " +
                            std::to_string(options.max_edge_ratio));

@@ -383,6 +383,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
 
     HexOptimizationOptions o;
     o.max_edge_ratio = options.max_edge_ratio;
+    o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
     o.target_quality = options.target_min_sj;
     o.max_sweeps = options.max_sweeps;
     o.lp_moves = lp_moves;
@@ -516,6 +517,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         HexOptimizationOptions o;
         o.max_edge_ratio = options.max_edge_ratio;
+        o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         // Untangling and polishing take turns while they gain.
@@ -563,6 +565,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                     }
         HexOptimizationOptions o;
         o.max_edge_ratio = options.max_edge_ratio;
+        o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         UntangleOptions uo;
@@ -684,6 +687,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
         HexOptimizationOptions o;
         o.max_edge_ratio = options.max_edge_ratio;
+        o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
         o.target_quality = options.target_min_sj;
         o.max_sweeps = options.max_sweeps;
         UntangleOptions uo;

@@ -429,6 +429,43 @@ VoxelBlocksResult build_voxel_blocks(const TriangleSurface& surface, const Surfa
 
 namespace {
 
+/// Polishes the chosen template's blocks (VoxelOptions::polish_sj): the interior vertices move,
+/// the exterior ones stay on the bone where the fit put them (sliding, they leave the rims and
+/// creases that the mapping needs them on); the seeds are left as they are. Kept unless more
+/// blocks are inverted or poor, or the minimum falls.
+void polish_blocks(VoxelBlocksResult& r, const SurfaceIndex& index, const VoxelOptions& options,
+                   const ProgressCallback& progress)
+{
+    BlockStructure& b = r.blocks;
+    if (options.polish_sj <= 0 || b.blocks.empty())
+        return;
+    const std::vector<Vec3> fitted = b.points;
+    const BlockCounts before = count_blocks(b, options);
+    std::vector<VertexRole> roles(b.points.size(), VertexRole::free);
+    const HexTopology topo = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    for (int v : topo.exterior_vertices)
+        roles[v] = VertexRole::fixed;
+    HexOptimizationOptions po = FitOptions{}.repair;
+    po.target_quality = options.polish_sj;
+    po.max_edge_ratio = options.poor_block_edge_ratio;
+    optimize_hexes(b.points, b.blocks, roles, &index, po, progress);
+    const BlockCounts after = count_blocks(b, options);
+    const bool worse = after.inverted > before.inverted || after.poor > before.poor ||
+                       after.min_scaled_jacobian < before.min_scaled_jacobian;
+    char text[200];
+    std::snprintf(text, sizeof text, "blocks polished towards a scaled Jacobian of %.2f: worst %.3f -> %.3f%s",
+                  options.polish_sj, before.min_scaled_jacobian, after.min_scaled_jacobian, worse ? "; not kept" : "");
+    report(progress, MessageKind::info, text);
+    if (worse) {
+        b.points = fitted;
+        return;
+    }
+    r.min_scaled_jacobian = after.min_scaled_jacobian;
+    r.inverted_blocks = after.inverted;
+    r.poor_blocks = after.poor;
+    r.max_edge_ratio = after.max_edge_ratio;
+}
+
 /// make_voxel_blocks at one block size (options.block_size > 0).
 VoxelBlocksResult voxel_blocks_at_size(const TriangleSurface& surface, const SurfaceIndex& index,
                                        const VoxelOptions& options, const ProgressCallback& progress)
@@ -491,10 +528,11 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     if (options.block_size < 0 || options.element_size < 0 ||
         !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1 ||
         !(options.coverage > 0) || !(options.sag > 0) || options.max_blocks < 1 ||
-        !(options.poor_block_sj >= 0 && options.poor_block_sj < 1) || !(options.poor_block_edge_ratio >= 1))
+        !(options.poor_block_sj >= 0 && options.poor_block_sj < 1) || !(options.poor_block_edge_ratio >= 1) ||
+        !(options.polish_sj >= 0 && options.polish_sj < 1))
         throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5), "
-                           "size_attempts and max_blocks >= 1, coverage > 0, sag > 0, poor_block_sj in [0, 1) and "
-                           "poor_block_edge_ratio >= 1");
+                           "size_attempts and max_blocks >= 1, coverage > 0, sag > 0, poor_block_sj and polish_sj in "
+                           "[0, 1) and poor_block_edge_ratio >= 1");
     const SurfaceIndex index(surface);
     // What the blocks leave out, and the seeds: the element size asked for or the default
     // (see VoxelOptions::element_size).
@@ -514,6 +552,7 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
     if (options.block_size > 0) {
         VoxelBlocksResult r = voxel_blocks_at_size(surface, index, options, progress);
         measure(r);
+        polish_blocks(r, index, options, progress);
         return r;
     }
     // The default size, and smaller ones while blocks stay poor or the surface lies far
@@ -587,6 +626,7 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         if (covers(best) || too_many)
             break;
     }
+    polish_blocks(best, index, options, progress);
     return best;
 }
 

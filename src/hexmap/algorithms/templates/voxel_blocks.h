@@ -31,6 +31,14 @@ struct VoxelOptions {
     /// nearly flat or nearly collapsed elements (an inverted block is poor too). Grids and
     /// sizes are tried while blocks are poor (see try_shifted_grids, size_attempts). [0, 1).
     double poor_block_sj = 0.1;
+    /// The chosen template's interior block vertices are then optimised towards this scaled
+    /// Jacobian (the exterior vertices stay where the fit put them, on the bone; edge ratios
+    /// kept to `poor_block_edge_ratio`; the seeds are those of the fitted blocks); kept unless
+    /// it leaves more blocks inverted or poor, or a lower minimum. The fit repairs blocks only
+    /// up to 0.2, and a template's blocks need room for the deformation of the mapping onto
+    /// other bones: with the default templates of verse581 C5, verse561 L3 and the TLEM2 MRI
+    /// right femur, the worst block went from 0.20 to 0.32, 0.30 and 0.30. [0, 1); 0: off.
+    double polish_sj = 0.5;
     double poor_block_edge_ratio = 20.0; ///< see poor_block_sj, >= 1
     /// When the fit leaves blocks poor (see poor_block_sj), try again on the grid shifted by half
     /// a cube (along each principal axis, then all three) and keep the best attempt (fewest
