@@ -661,6 +661,26 @@ TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
 // (16 draws) and optimised towards 0.9 with the exterior sliding on the surface, end with edge
 // ratios up to 56 without a limit. With `max_edge_ratio` 20 no move raises the ratio around a
 // vertex above 20 (or above what it was), and the minimum scaled Jacobian is as good.
+/// test::blocks_on_ellipsoid with every vertex moved by up to 0.8 mm per axis (a fixed
+/// pseudo-random sequence from `seed`), the exterior ones back onto the surface; `roles` gets
+/// them sliding on it.
+BlockStructure jittered_blocks_on_ellipsoid(const SurfaceIndex& idx, unsigned seed, std::vector<VertexRole>& roles)
+{
+    BlockStructure b = test::blocks_on_ellipsoid(idx);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-0.8, 0.8);
+    const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
+    roles.assign(b.points.size(), VertexRole::free);
+    for (int v : t.exterior_vertices)
+        roles[v] = VertexRole::on_surface;
+    for (size_t v = 0; v < b.points.size(); ++v) {
+        b.points[v] += Vec3(u(rng), u(rng), u(rng));
+        if (roles[v] == VertexRole::on_surface)
+            b.points[v] = idx.closest_point(b.points[v]).point;
+    }
+    return b;
+}
+
 TEST(ImprovementTest, OptimiserMovesKeepTheEdgeRatioLimit)
 {
     const TriangleSurface ell = test::make_ellipsoid(6, 5, 4);
@@ -673,18 +693,8 @@ TEST(ImprovementTest, OptimiserMovesKeepTheEdgeRatioLimit)
     };
     int above_without = 0;
     for (unsigned seed = 1; seed <= 16; ++seed) {
-        BlockStructure b = test::blocks_on_ellipsoid(idx);
-        std::mt19937 rng(seed);
-        std::uniform_real_distribution<double> u(-0.8, 0.8);
-        const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
-        std::vector<VertexRole> roles(b.points.size(), VertexRole::free);
-        for (int v : t.exterior_vertices)
-            roles[v] = VertexRole::on_surface;
-        for (size_t v = 0; v < b.points.size(); ++v) {
-            b.points[v] += Vec3(u(rng), u(rng), u(rng));
-            if (roles[v] == VertexRole::on_surface)
-                b.points[v] = idx.closest_point(b.points[v]).point;
-        }
+        std::vector<VertexRole> roles;
+        const BlockStructure b = jittered_blocks_on_ellipsoid(idx, seed, roles);
         std::vector<Vec3> free = b.points, limited = b.points;
         HexOptimizationOptions o;
         o.target_quality = 0.9;
@@ -725,18 +735,8 @@ TEST(ImprovementTest, OptimiserMovesKeepTheEdgeLengthFloor)
     };
     int shortened_without = 0;
     for (unsigned seed = 1; seed <= 8; ++seed) {
-        BlockStructure b = test::blocks_on_ellipsoid(idx);
-        std::mt19937 rng(seed);
-        std::uniform_real_distribution<double> u(-0.8, 0.8);
-        const HexTopology t = hex_topology(b.blocks, static_cast<int>(b.points.size()));
-        std::vector<VertexRole> roles(b.points.size(), VertexRole::free);
-        for (int v : t.exterior_vertices)
-            roles[v] = VertexRole::on_surface;
-        for (size_t v = 0; v < b.points.size(); ++v) {
-            b.points[v] += Vec3(u(rng), u(rng), u(rng));
-            if (roles[v] == VertexRole::on_surface)
-                b.points[v] = idx.closest_point(b.points[v]).point;
-        }
+        std::vector<VertexRole> roles;
+        const BlockStructure b = jittered_blocks_on_ellipsoid(idx, seed, roles);
         const std::vector<double> start = lengths(b.points, b.blocks);
         std::vector<double> sorted = start;
         std::sort(sorted.begin(), sorted.end());
