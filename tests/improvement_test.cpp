@@ -656,11 +656,6 @@ TEST(ImprovementTest, GoodMeshIsNotMadeWorse)
 }
 
 
-// The scaled Jacobian does not see a hex flattened into a slab with square corners, and moves
-// that raise the worst corner make such slabs: the blocks fitted to the ellipsoid, perturbed
-// (16 draws) and optimised towards 0.9 with the exterior sliding on the surface, end with edge
-// ratios up to 56 without a limit. With `max_edge_ratio` 20 no move raises the ratio around a
-// vertex above 20 (or above what it was), and the minimum scaled Jacobian is as good.
 /// test::blocks_on_ellipsoid with every vertex moved by up to 0.8 mm per axis (a fixed
 /// pseudo-random sequence from `seed`), the exterior ones back onto the surface; `roles` gets
 /// them sliding on it.
@@ -681,6 +676,11 @@ BlockStructure jittered_blocks_on_ellipsoid(const SurfaceIndex& idx, unsigned se
     return b;
 }
 
+// The scaled Jacobian does not see a hex flattened into a slab with square corners, and moves
+// that raise the worst corner make such slabs: the blocks fitted to the ellipsoid, perturbed
+// (16 draws) and optimised towards 0.9 with the exterior sliding on the surface, end with edge
+// ratios up to 56 without a limit. With `max_edge_ratio` 20 no move raises the ratio around a
+// vertex above 20 (or above what it was), and the minimum scaled Jacobian is as good.
 TEST(ImprovementTest, OptimiserMovesKeepTheEdgeRatioLimit)
 {
     const TriangleSurface ell = test::make_ellipsoid(6, 5, 4);
