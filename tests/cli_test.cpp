@@ -494,7 +494,10 @@ TEST_F(CliTest, SlowRunFailingOnInvertedBlocksListsThem)
     io::write_stl(ball, test::make_ellipsoid(40, 40, 40));
     // 6 mm cubes without the pillow layer: with it, or with other sizes, the cubes reach the
     // ball well enough for untangling to open them, and the failure below moves to improvement.
-    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 6 --no-pillow -o " + templ.string());
+    // Unpolished (--polish-sj 0): a polished torus template maps onto the rod below without
+    // inverted blocks, and this test needs a run that fails.
+    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 6 --no-pillow --polish-sj 0 -o " +
+                       templ.string());
     ASSERT_EQ(r.code, 0) << r.err;
     r = hexmap("run --template " + templ.string() + " --template-surface " + torus.string() + " --target " +
                ball.string() + " -o " + out.string() + " --no-figures --keep-failed");
@@ -712,7 +715,10 @@ TEST_F(CliTest, SlowRunThatStaysInvertedWritesOnlyWhatSaysSo)
     const fs::path torus = dir_ / "torus.stl", ball = dir_ / "rod.stl", templ = dir_ / "torus.vtk", out = dir_ / "run";
     io::write_stl(torus, test::make_torus(30, 10, 64, 32));
     io::write_stl(ball, test::make_ellipsoid(40, 6, 6));
-    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 6 --no-pillow -o " + templ.string());
+    // Unpolished (--polish-sj 0): a polished torus template maps onto the rod below without
+    // inverted blocks, and this test needs a run that fails.
+    Outcome r = hexmap("blocks " + torus.string() + " --kind voxel --block-size 6 --no-pillow --polish-sj 0 -o " +
+                       templ.string());
     ASSERT_EQ(r.code, 0) << r.err;
     const std::string run = "run --template " + templ.string() + " --template-surface " + torus.string() +
                             " --target " + ball.string() + " -o " + out.string() +

@@ -19,6 +19,7 @@ struct BlocksArgs {
     int slabs = 8;
     double element_size = 0;
     double block_size = 0;
+    double polish_sj = VoxelOptions{}.polish_sj;
     bool no_pillow = false;
     bool allow_inverted = false;
     bool allow_small = false;
@@ -43,6 +44,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         o.block_size = a.block_size;
         o.element_size = a.element_size;
         o.pillow = !a.no_pillow;
+        o.polish_sj = a.polish_sj;
         VoxelBlocksResult v = make_voxel_blocks(s, o, con.callback());
         min_sj = v.min_scaled_jacobian;
         inverted = static_cast<size_t>(v.inverted_blocks);
@@ -139,6 +141,10 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
                   "voxel: cube edge in mm (default: diagonal/20, or down to 0.33 times that in steps of 0.8 while blocks stay poor (scaled Jacobian < 0.1 or edge ratio > 20) or the bone's surface lies farther than 0.4 cube edges from the blocks)")
         ->check(positive());
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
+    c->add_option("--polish-sj", a->polish_sj,
+                  "voxel: optimise the template's interior block vertices towards this scaled Jacobian (its exterior and seeds as fitted), so that its blocks have room for the deformation of mapping onto other bones; 0: off")
+        ->check(CLI::Range(0.0, 0.99))
+        ->capture_default_str();
     c->add_option("--element-size", a->element_size, "element size in mm for the seeds (default: ogrid about 16000 elements, box diagonal/30, voxel block size/2, smaller where the bone is more curved than that follows)")
         ->check(positive());
     c->add_option("-o,--output", a->output, "template (.vtk legacy 4.2 or .vtu)")->required();
