@@ -168,9 +168,22 @@ TEST(VoxelBlocksTest, TemplateIsPolishedOnItsOwnBone)
         else
             interior_moved += r.blocks.points[v] != rough.blocks.points[v] ? 1 : 0;
     EXPECT_GT(interior_moved, 0);
-    std::printf("ellipsoid in 8 mm cubes: min SJ %.3f -> %.3f, blocks below 0.5 %d -> %d of %zu\n",
+    // What the result reports is what it holds.
+    EXPECT_DOUBLE_EQ(r.min_scaled_jacobian, min_scaled_jacobian(r.blocks.points, r.blocks.blocks));
+    EXPECT_EQ(r.inverted_blocks, below(r.blocks, 0.0));
+    double ratio = 1;
+    for (const Hex& h : r.blocks.blocks)
+        ratio = std::max(ratio, hex_edge_ratio(hex::corners_of(r.blocks.points, h)));
+    EXPECT_DOUBLE_EQ(r.max_edge_ratio, ratio);
+    // The pillow layer keeps about its depth (the interior move includes its inner vertices).
+    const int first = pillow_layer_start(r.blocks);
+    ASSERT_GE(first, 0);
+    const double depth_rough = pillow_layer_thickness(rough.blocks, first), depth = pillow_layer_thickness(r.blocks, first);
+    EXPECT_NEAR(depth, depth_rough, 0.25 * depth_rough);
+    std::printf("ellipsoid in 8 mm cubes: min SJ %.3f -> %.3f, blocks below 0.5 %d -> %d of %zu, pillow depth %.3f -> "
+                "%.3f of the exterior edges\n",
                 rough.min_scaled_jacobian, r.min_scaled_jacobian, below(rough.blocks, 0.5), below(r.blocks, 0.5),
-                r.blocks.blocks.size());
+                r.blocks.blocks.size(), depth_rough, depth);
 }
 
 TEST(VoxelBlocksTest, RejectsUnusableOptions)

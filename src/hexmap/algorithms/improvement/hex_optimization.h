@@ -49,10 +49,11 @@ struct HexOptimizationOptions {
     /// inverted hex untangling comes first. 0: no such limit.
     double max_edge_ratio = 0;
     /// Moves may not take an edge below this length (mm), or below the length it had when the
-    /// optimisation started if that was shorter: an element with an edge under 5% of the
-    /// mesh's median edge is nearly collapsed by the verdict's rule
-    /// (ImproveOptions::min_edge_fraction), and its scaled Jacobian does not show it. 0: no
-    /// such limit.
+    /// optimisation started if that was shorter: the verdict calls an element with an edge
+    /// under a fraction of the mesh's median edge nearly collapsed
+    /// (QualityOptions::near_collapsed_edge_fraction), and its scaled Jacobian does not show
+    /// it; improvement sets this to ImproveOptions::min_edge_fraction times the median edge.
+    /// >= 0; 0: no such limit.
     double min_edge_length = 0;
 };
 

@@ -59,7 +59,9 @@ struct ImproveOptions {
     /// slab under the surface can have edges of 0.04 mm in a mesh of 0.9 mm with an edge ratio
     /// under 20. Those moves must lengthen that edge, leave no edge at the node shorter than the
     /// shortest there was, and not raise the largest edge ratio around the node above
-    /// `max_edge_ratio` (or above what it was). [0, 1); 0: off.
+    /// `max_edge_ratio` (or above what it was). The optimiser's moves keep to it too
+    /// (HexOptimizationOptions::min_edge_length, this fraction of the median edge): no edge
+    /// gets shorter than that, or than it was if it already is. [0, 1); 0: off.
     double min_edge_fraction = 0.05;
     /// The relief after the rounds (not the one within global smoothing, which keeps to the
     /// goal) may take the elements around a node down to this fraction of `target_min_sj` (not

@@ -77,10 +77,10 @@ struct VoxelBlocksResult {
     int cells_added = 0;        ///< cubes added so that the structure's boundary is a manifold
     int cells_dropped = 0;      ///< cubes of smaller separate pieces, left out
     int pillow_blocks = 0;      ///< blocks of the pillow layer
-    double min_scaled_jacobian = 0; ///< of the fitted blocks
-    int inverted_blocks = 0;    ///< fitted blocks with scaled Jacobian <= 0 (should be none)
-    int poor_blocks = 0;        ///< fitted blocks that are poor (VoxelOptions::poor_block_sj), inverted ones included
-    double max_edge_ratio = 0;  ///< of the fitted blocks
+    double min_scaled_jacobian = 0; ///< of the blocks returned (fitted, then polished)
+    int inverted_blocks = 0;    ///< blocks returned with scaled Jacobian <= 0 (should be none)
+    int poor_blocks = 0;        ///< blocks returned that are poor (VoxelOptions::poor_block_sj), inverted ones included
+    double max_edge_ratio = 0;  ///< of the blocks returned
     double block_size = 0;      ///< mm, the cubes' edge (VoxelOptions::block_size or its default)
     Vec3 grid_shift = Vec3::Zero(); ///< of the grid kept, in cubes along the principal axes
     int attempts = 1;           ///< grids tried (see VoxelOptions::try_shifted_grids), over all sizes
@@ -98,7 +98,8 @@ struct VoxelBlocksResult {
 /// the rest harmonically, poor blocks repaired), the pillow layer put back to its thickness
 /// under the surface (refit_pillow_layer; kept unless more blocks are inverted, or as many and
 /// more are poor) and the blocks repaired again. When the fit leaves blocks poor, shifted grids
-/// are tried (VoxelOptions::try_shifted_grids).
+/// are tried (VoxelOptions::try_shifted_grids). Last, the chosen template's interior vertices
+/// are polished (VoxelOptions::polish_sj).
 /// \throw InvalidInput for an empty surface or options out of range, or a block size so large
 /// that no cube lies inside.
 VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelOptions& options = {},
