@@ -192,13 +192,14 @@ public:
         pts_[v] = role(v) == VertexRole::on_surface ? surface_->closest_point(x).point : x;
         double ratio = 1;
         local(v, energy, worst, cap > 0 ? &ratio : nullptr);
-        if (min_incident_edge(v) < 0.25 * start_edge_[v])
-            return false;
-        if (opt_.min_edge_length > 0) {
-            const std::vector<int>& nb = edge_neighbours_[v];
-            for (size_t k = 0; k < nb.size(); ++k)
-                if ((pts_[v] - pts_[nb[k]]).norm() < std::min(opt_.min_edge_length, start_length_[v][k]))
-                    return false;
+        // One pass over the edges at v: none collapsed below a quarter of v's shortest edge at
+        // the start, none below the floor (min_edge_length, or its own length at the start).
+        const std::vector<int>& nb = edge_neighbours_[v];
+        for (size_t k = 0; k < nb.size(); ++k) {
+            const double l = (pts_[v] - pts_[nb[k]]).norm();
+            if (l < 0.25 * start_edge_[v] ||
+                (opt_.min_edge_length > 0 && l < std::min(opt_.min_edge_length, start_length_[v][k])))
+                return false;
         }
         return cap <= 0 || ratio <= cap;
     }
