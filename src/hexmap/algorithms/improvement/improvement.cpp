@@ -173,6 +173,18 @@ double median_edge(const HexMesh& m)
     return n % 2 == 1 ? l[n / 2] : 0.5 * (l[n / 2 - 1] + l[n / 2]);
 }
 
+/// The quality optimiser's options as improvement uses them: its goal, budget, edge ratio limit
+/// and edge floor (ImproveOptions::min_edge_fraction of `mesh`'s median edge, as it is now).
+HexOptimizationOptions optimiser_options(const ImproveOptions& options, const HexMesh& mesh)
+{
+    HexOptimizationOptions o;
+    o.max_edge_ratio = options.max_edge_ratio;
+    o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
+    o.target_quality = options.target_min_sj;
+    o.max_sweeps = options.max_sweeps;
+    return o;
+}
+
 /// Relief of nearly collapsed elements (see ImproveOptions::max_edge_ratio and
 /// min_edge_fraction): for each element whose edge ratio is above `limit` (0: none is), or
 /// whose shortest edge is below `short_edge` mm (0: none is), the ends of its shortest edge try
@@ -381,11 +393,7 @@ ImproveResult improve_round(HexMesh& mesh, const SurfaceIndex& surface, const st
            "boundary put on the surface, spread and gaps closed: min scaled Jacobian " +
                std::to_string(r.min_sj_before) + ", " + std::to_string(inv) + " inverted before optimisation");
 
-    HexOptimizationOptions o;
-    o.max_edge_ratio = options.max_edge_ratio;
-    o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
-    o.target_quality = options.target_min_sj;
-    o.max_sweeps = options.max_sweeps;
+    HexOptimizationOptions o = optimiser_options(options, mesh);
     o.lp_moves = lp_moves;
     r.optimization = optimize_hexes(mesh.points, mesh.elements, roles, &surface, o, progress);
     // Optimisation slides boundary nodes off rims again: close the gaps once more and let the
@@ -515,11 +523,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
     if (!r.gave_up && options.global_untangling && best_r.inverted_after > 0) {
         mesh.points = best;
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
-        HexOptimizationOptions o;
-        o.max_edge_ratio = options.max_edge_ratio;
-        o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
-        o.target_quality = options.target_min_sj;
-        o.max_sweeps = options.max_sweeps;
+        const HexOptimizationOptions o = optimiser_options(options, mesh);
         // Untangling and polishing take turns while they gain.
         for (int pass = 0; pass < 8 && best_r.inverted_after > 0; ++pass) {
             const UntangleResult u = untangle_hexes(mesh.points, mesh.elements, roles, &surface, {}, progress);
@@ -563,11 +567,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
                         roles[v] = VertexRole::free;
                         released.push_back(v);
                     }
-        HexOptimizationOptions o;
-        o.max_edge_ratio = options.max_edge_ratio;
-        o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
-        o.target_quality = options.target_min_sj;
-        o.max_sweeps = options.max_sweeps;
+        const HexOptimizationOptions o = optimiser_options(options, mesh);
         UntangleOptions uo;
         uo.max_outer = 40;
         untangle_hexes(mesh.points, mesh.elements, roles, &surface, uo, progress);
@@ -685,11 +685,7 @@ ImproveResult improve_mesh(HexMesh& mesh, const SurfaceIndex& surface, const std
         ImproveResult kept_r = r;
         double best_ratio = largest_edge_ratio(mesh);
         std::vector<VertexRole> roles = surface_roles(mesh, surface_nodes);
-        HexOptimizationOptions o;
-        o.max_edge_ratio = options.max_edge_ratio;
-        o.min_edge_length = options.min_edge_fraction * median_edge(mesh);
-        o.target_quality = options.target_min_sj;
-        o.max_sweeps = options.max_sweeps;
+        const HexOptimizationOptions o = optimiser_options(options, mesh);
         UntangleOptions uo;
         uo.rings = 2;
         uo.max_outer = 1;
