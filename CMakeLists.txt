@@ -118,7 +118,8 @@ add_library(hexmap_workflow
   src/hexmap/workflow/population.cpp
   src/hexmap/workflow/process.cpp
   src/hexmap/workflow/calculix.cpp
-  src/hexmap/workflow/study.cpp)
+  src/hexmap/workflow/study.cpp
+  src/hexmap/workflow/template_choice.cpp)
 add_library(hexmap::workflow ALIAS hexmap_workflow)
 target_link_libraries(hexmap_workflow PUBLIC hexmap::hexmap nlohmann_json::nlohmann_json)
 hexmap_set_warnings(hexmap_workflow)

@@ -25,6 +25,7 @@ add_executable(hexmap_tests
   correspondence_test.cpp
   untangle_test.cpp
   workflow_test.cpp
+  template_choice_test.cpp
   batch_test.cpp
   shape_model_test.cpp
   connectivity_hash_test.cpp

@@ -8,6 +8,7 @@
 #include "hexmap/algorithms/meshing/seeding.h"
 #include "hexmap/algorithms/templates/voxel_blocks.h"
 #include "hexmap/io/io.h"
+#include "hexmap/workflow/template_choice.h"
 
 namespace hexmap::cli {
 
@@ -20,6 +21,9 @@ struct BlocksArgs {
     double element_size = 0;
     double block_size = 0;
     double polish_sj = VoxelOptions{}.polish_sj;
+    int grid = -1;
+    int trials = workflow::TemplateTrialOptions{}.trials;
+    std::vector<std::string> trial_targets;
     bool no_pillow = false;
     bool allow_inverted = false;
     bool allow_small = false;
@@ -45,7 +49,13 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         o.element_size = a.element_size;
         o.pillow = !a.no_pillow;
         o.polish_sj = a.polish_sj;
-        VoxelBlocksResult v = make_voxel_blocks(s, o, con.callback());
+        o.grid = a.grid;
+        workflow::TemplateTrialOptions to;
+        to.trials = a.trials;
+        for (const std::string& t : a.trial_targets)
+            to.targets.push_back(load_surface(t, con, nullptr, !a.allow_small));
+        workflow::TemplateChoice choice = workflow::choose_voxel_template(s, o, to, con.callback());
+        VoxelBlocksResult& v = choice.chosen;
         min_sj = v.min_scaled_jacobian;
         inverted = static_cast<size_t>(v.inverted_blocks);
         detail = format_mm(v.block_size) + " cubes, " + std::to_string(v.core_blocks) + " of them (" + std::to_string(v.cells_inside) + " inside, " +
@@ -64,6 +74,23 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         if (v.sizes_tried > 1)
             detail += "; " + std::to_string(v.sizes_tried) + " cube sizes tried from the default (diagonal / 20) down, "
                       "as blocks stayed poor (scaled Jacobian < 0.1 or edge ratio > 20) or the surface lay farther than 0.4 cube edges from them";
+        if (!choice.tried.empty()) {
+            // What the runs onto deformed copies of the bone gave, the first template first.
+            detail += "\n              runs onto " + std::to_string(a.trials) + " deformed copies of the bone" +
+                      (a.trial_targets.empty() ? std::string() : " and " + std::to_string(a.trial_targets.size()) + " other bones") + ":";
+            for (size_t i = 0; i < choice.tried.size(); ++i) {
+                const workflow::TemplateTrial& t = choice.tried[i];
+                char text[200];
+                if (t.usable)
+                    std::snprintf(text, sizeof text, "\n                %.2f mm cubes: %d passed, worst min scaled Jacobian %.3f, %.0f s%s",
+                                  t.block_size, t.passed, t.worst, t.seconds,
+                                  static_cast<int>(i) == choice.chosen_index ? " (kept)" : "");
+                else
+                    std::snprintf(text, sizeof text, "\n                %.2f mm cubes: %d blocks, inverted or too many; not run",
+                                  t.block_size, t.blocks);
+                detail += text;
+            }
+        }
         blocks = std::move(v.blocks);
     } else {
         BlockStructure raw;
@@ -141,6 +168,22 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
                   "voxel: cube edge in mm (default: diagonal/20, or down to 0.33 times that in steps of 0.8 while blocks stay poor (scaled Jacobian < 0.1 or edge ratio > 20) or the bone's surface lies farther than 0.4 cube edges from the blocks)")
         ->check(positive());
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
+    c->add_option("--trials", a->trials,
+                  "voxel, default block size: run the template (as `run` does with its defaults) onto this many "
+                  "smoothly deformed copies of the bone; if a run misses a goal, try templates of other cube sizes "
+                  "(1.16, 1.08, 0.92, 1.25 and 0.85 times as large) the same way and keep the one whose runs do best (takes minutes on a "
+                  "vertebra); 0: no trials")
+        ->check(CLI::Range(0, 20))
+        ->capture_default_str();
+    c->add_option("--trial-targets", a->trial_targets,
+                  "voxel, default block size: other bones of the cohort (mm, the same side as the bone: mirror lefts "
+                  "first) that the trials also run onto; real differences between bones are what a template has to survive")
+        ->check(CLI::ExistingFile);
+    c->add_option("--grid", a->grid,
+                  "voxel: only this grid (0 unshifted, 1-3 shifted by half a cube along the first, second, third "
+                  "principal axis, 4 along all three); -1: the first, and the others while blocks stay poor")
+        ->check(CLI::Range(-1, 4))
+        ->capture_default_str();
     c->add_option("--polish-sj", a->polish_sj,
                   "voxel: optimise the template's interior block vertices towards this scaled Jacobian (its exterior and seeds as fitted), so that its blocks have room for the deformation of mapping onto other bones; 0: off")
         ->check(CLI::Range(0.0, 0.99))

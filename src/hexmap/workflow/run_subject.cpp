@@ -40,6 +40,8 @@ const char* mode_name(RegistrationMode m)
     return m == RegistrationMode::rigid ? "rigid" : m == RegistrationMode::similarity ? "similarity" : "affine";
 }
 
+} // namespace
+
 PipelineOptions pipeline_options(const RunOptions& a)
 {
     PipelineOptions po;
@@ -111,6 +113,8 @@ std::vector<std::string> judge(const PipelineResult& r, const RunGoals& g)
     }
     return missed;
 }
+
+namespace {
 
 std::string markdown_report(const RunOptions& a, const PipelineResult& r, const std::vector<std::string>& missed)
 {

@@ -100,6 +100,13 @@ struct RunOutcome {
 /// InvalidInput for an unknown entry of `fe_formats`.
 RunOutcome run_subject(const RunOptions& options, const ProgressCallback& progress = {});
 
+/// The chain's options for a run with `options` (run_pipeline), as run_subject uses them.
+PipelineOptions pipeline_options(const RunOptions& options);
+
+/// The goals of `goals` that the result misses, one line each; empty: the run passes (a
+/// result whose chain failed misses none of them: check `failed_stage` first).
+std::vector<std::string> judge(const PipelineResult& result, const RunGoals& goals);
+
 /// How well a template's blocks sit on a surface: a template is made on, or around, its own bone.
 struct TemplateSurfaceFit {
     double rms = 0;          ///< RMS distance of the blocks' exterior vertices to the surface, mm

@@ -474,10 +474,10 @@ VoxelBlocksResult voxel_blocks_at_size(const TriangleSurface& surface, const Sur
     // blocks poor is tried again on grids shifted by half a cube, and the best kept (fewest
     // inverted blocks, then fewest poor ones, then the highest minimum scaled Jacobian; the
     // first of equals).
-    const std::vector<Vec3> shifts = options.try_shifted_grids
-                                         ? std::vector<Vec3>{Vec3(0, 0, 0), Vec3(0.5, 0, 0), Vec3(0, 0.5, 0),
-                                                             Vec3(0, 0, 0.5), Vec3(0.5, 0.5, 0.5)}
-                                         : std::vector<Vec3>{Vec3(0, 0, 0)};
+    const std::vector<Vec3> all{Vec3(0, 0, 0), Vec3(0.5, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5), Vec3(0.5, 0.5, 0.5)};
+    const std::vector<Vec3> shifts = options.grid >= 0          ? std::vector<Vec3>{all[static_cast<size_t>(options.grid)]}
+                                     : options.try_shifted_grids ? all
+                                                                 : std::vector<Vec3>{all[0]};
     const auto better = [](const VoxelBlocksResult& a, const VoxelBlocksResult& b) {
         if (a.inverted_blocks != b.inverted_blocks)
             return a.inverted_blocks < b.inverted_blocks;
@@ -529,10 +529,10 @@ VoxelBlocksResult make_voxel_blocks(const TriangleSurface& surface, const VoxelO
         !(options.pillow_thickness > 0 && options.pillow_thickness < 0.5) || options.size_attempts < 1 ||
         !(options.coverage > 0) || !(options.sag > 0) || options.max_blocks < 1 ||
         !(options.poor_block_sj >= 0 && options.poor_block_sj < 1) || !(options.poor_block_edge_ratio >= 1) ||
-        !(options.polish_sj >= 0 && options.polish_sj < 1))
+        !(options.polish_sj >= 0 && options.polish_sj < 1) || options.grid < -1 || options.grid > 4)
         throw InvalidInput("voxel template: sizes must not be negative, the pillow thickness must be in (0, 0.5), "
                            "size_attempts and max_blocks >= 1, coverage > 0, sag > 0, poor_block_sj and polish_sj in "
-                           "[0, 1) and poor_block_edge_ratio >= 1");
+                           "[0, 1), poor_block_edge_ratio >= 1 and grid in [-1, 4]");
     const SurfaceIndex index(surface);
     // What the blocks leave out, and the seeds: the element size asked for or the default
     // (see VoxelOptions::element_size).

@@ -44,6 +44,9 @@ struct VoxelOptions {
     /// a cube (along each principal axis, then all three) and keep the best attempt (fewest
     /// inverted blocks, then fewest poor ones, then the highest minimum scaled Jacobian).
     bool try_shifted_grids = true;
+    /// -1: the grids as try_shifted_grids says; 0-4: only this one of them (0 unshifted, 1-3
+    /// shifted by half a cube along the first, second, third principal axis, 4 along all three).
+    int grid = -1;
     /// When the per-vertex repair of the fit leaves blocks inverted, move the vertices around
     /// them together (FitOptions::global_untangling) before another grid or size is tried.
     bool untangle_blocks = true;
