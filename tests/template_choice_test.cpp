@@ -96,4 +96,25 @@ TEST(TemplateChoiceTest, AnotherSizeIsKeptWhenItsRunsDoBetter)
     EXPECT_NEAR(c.tried[1].block_size, 1.25 * first.block_size, 1e-9);
 }
 
+// Runs that take longer than max_run_seconds are stopped and count as failed; when every size
+// fails, the first template is kept.
+TEST(TemplateChoiceTest, RunsOverTheTimeLimitAreStoppedAndTheFirstTemplateKept)
+{
+    const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
+    TemplateTrialOptions o;
+    o.trials = 1;
+    o.factors = {1.25};
+    o.max_run_seconds = 1e-6;
+    const workflow::TemplateChoice c = workflow::choose_voxel_template(s, VoxelOptions{}, o);
+    ASSERT_EQ(c.tried.size(), 2u);
+    for (const workflow::TemplateTrial& t : c.tried) {
+        EXPECT_TRUE(t.usable);
+        EXPECT_EQ(t.stopped, 1);
+        EXPECT_EQ(t.passed, 0);
+        EXPECT_EQ(t.score, 0);
+    }
+    EXPECT_EQ(c.chosen_index, 0);
+    EXPECT_EQ(c.chosen.block_size, make_voxel_blocks(s, VoxelOptions{}).block_size);
+}
+
 } // namespace

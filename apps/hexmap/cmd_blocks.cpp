@@ -24,6 +24,7 @@ struct BlocksArgs {
     int grid = -1;
     int trials = workflow::TemplateTrialOptions{}.trials;
     std::vector<std::string> trial_targets;
+    double trial_max_seconds = workflow::TemplateTrialOptions{}.max_run_seconds;
     bool no_pillow = false;
     bool allow_inverted = false;
     bool allow_small = false;
@@ -52,6 +53,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         o.grid = a.grid;
         workflow::TemplateTrialOptions to;
         to.trials = a.trials;
+        to.max_run_seconds = a.trial_max_seconds;
         for (const std::string& t : a.trial_targets)
             to.targets.push_back(load_surface(t, con, nullptr, !a.allow_small));
         workflow::TemplateChoice choice = workflow::choose_voxel_template(s, o, to, con.callback());
@@ -179,6 +181,11 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
                   "voxel, default block size: other bones of the cohort (mm, the same side as the bone: mirror lefts "
                   "first) that the trials also run onto; real differences between bones are what a template has to survive")
         ->check(CLI::ExistingFile);
+    c->add_option("--trial-max-seconds", a->trial_max_seconds,
+                  "voxel: stop a trial run after this many seconds (it then counts as failed; the choice then "
+                  "depends on the machine's speed); 0: no limit")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     c->add_option("--grid", a->grid,
                   "voxel: only this grid (0 unshifted, 1-3 shifted by half a cube along the first, second, third "
                   "principal axis, 4 along all three); -1: the first, and the others while blocks stay poor")

@@ -41,8 +41,13 @@ private:
     std::uint64_t state_;
 };
 
+/// Thrown from a trial run's progress callback when the run takes too long.
+struct TooLong {};
+
 void check(const TemplateTrialOptions& o)
 {
+    if (!(o.max_run_seconds >= 0))
+        throw InvalidInput("template trials: max_run_seconds must be >= 0, got " + std::to_string(o.max_run_seconds));
     if (o.trials < 0 || o.bumps < 1)
         throw InvalidInput("template trials: trials must be >= 0 and bumps >= 1");
     if (!(o.amplitude > 0 && o.amplitude <= 0.1))
@@ -56,8 +61,8 @@ void check(const TemplateTrialOptions& o)
 
 /// The template run onto each copy as `run` does it with its defaults, and judged by `goals`.
 TemplateTrial try_template(const VoxelBlocksResult& v, const TriangleSurface& bone,
-                           const std::vector<TriangleSurface>& copies, const RunGoals& goals, int max_blocks,
-                           const ProgressCallback& progress)
+                           const std::vector<TriangleSurface>& copies, const TemplateTrialOptions& options,
+                           int max_blocks, const ProgressCallback& progress)
 {
     TemplateTrial t;
     t.block_size = v.block_size;
@@ -78,11 +83,20 @@ TemplateTrial try_template(const VoxelBlocksResult& v, const TriangleSurface& bo
     for (size_t k = 0; k < copies.size(); ++k) {
         double min_sj = -1;
         std::string what;
+        const auto run_start = std::chrono::steady_clock::now();
+        // The chain reports progress often (every sweep of the optimiser): a run that has taken
+        // too long is stopped from there.
+        const ProgressCallback watch = [&](MessageKind, const std::string&) {
+            if (options.max_run_seconds > 0 &&
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count() >
+                    options.max_run_seconds)
+                throw TooLong{};
+        };
         try {
-            const PipelineResult r = run_pipeline(v.blocks, &bone, copies[k], po, {});
+            const PipelineResult r = run_pipeline(v.blocks, &bone, copies[k], po, watch);
             if (r.failed_stage == PipelineStage::none || r.failed_stage == PipelineStage::improvement) {
                 min_sj = r.quality_improved.min_scaled_jacobian;
-                const std::vector<std::string> missed = judge(r, goals);
+                const std::vector<std::string> missed = judge(r, options.goals);
                 if (missed.empty() && r.failed_stage == PipelineStage::none) {
                     ++t.passed;
                     what = "pass";
@@ -96,6 +110,12 @@ TemplateTrial try_template(const VoxelBlocksResult& v, const TriangleSurface& bo
         } catch (const InvalidInput& e) {
             ++t.stopped; // a chain that refuses the copy (a misfit it stops at)
             what = std::string("refused: ") + e.what();
+        } catch (const TooLong&) {
+            ++t.stopped;
+            min_sj = -1;
+            char longer[80];
+            std::snprintf(longer, sizeof longer, "stopped after %.0f s", options.max_run_seconds);
+            what = longer;
         }
         t.score += std::clamp(min_sj, 0.0, aim);
         t.worst = std::min(t.worst, min_sj);
@@ -167,7 +187,7 @@ TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOpt
         copies.push_back(deformed_copy(bone, static_cast<unsigned>(k + 1), options));
     copies.insert(copies.end(), options.targets.begin(), options.targets.end());
     const int runs = static_cast<int>(copies.size());
-    c.tried.push_back(try_template(c.chosen, bone, copies, options.goals, voxel.max_blocks, progress));
+    c.tried.push_back(try_template(c.chosen, bone, copies, options, voxel.max_blocks, progress));
     if (perfect(c.tried[0], runs))
         return c;
     const double first = c.chosen.block_size;
@@ -183,7 +203,7 @@ TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOpt
         } catch (const InvalidInput&) {
             continue; // no cube of this size lies inside
         }
-        c.tried.push_back(try_template(v, bone, copies, options.goals, voxel.max_blocks, progress));
+        c.tried.push_back(try_template(v, bone, copies, options, voxel.max_blocks, progress));
         const TemplateTrial& t = c.tried.back();
         if (better(t, c.tried[static_cast<size_t>(c.chosen_index)])) {
             c.chosen = std::move(v);

@@ -40,6 +40,10 @@ struct TemplateTrialOptions {
     /// on 3 of 4 vertebra templates; much coarser cubes leave processes out.)
     std::vector<double> factors = {1.16, 1.08, 0.92, 1.25, 0.85};
     RunGoals goals; ///< what a trial's run is judged by (`run`'s defaults)
+    /// A run still going after this many seconds (wall time) is stopped and counts as stopped
+    /// (one run of a cervical template took 450 s where the others took 10-25 s). The choice
+    /// then depends on the machine's speed; 0: no limit (the choice is deterministic). >= 0.
+    double max_run_seconds = 0;
     /// Other bones of the cohort (mm, the same side as the bone, e.g. lefts mirrored), run onto
     /// after the copies: real differences between bones (a process longer, a foramen wider) are
     /// what a template has to survive, and smooth bumps do not make them. With any, trials
@@ -53,7 +57,7 @@ struct TemplateTrial {
     bool usable = false;     ///< no inverted block and not too many blocks; else not run
     int blocks = 0;          ///< of the template
     int passed = 0;          ///< runs that met every goal
-    int stopped = 0;         ///< runs whose chain stopped before a mesh (or refused the copy)
+    int stopped = 0;         ///< runs whose chain stopped before a mesh, refused the target or took too long
     /// Sum over the runs of the final minimum scaled Jacobian, each capped at the run's aim
     /// (0.5) and counted as 0 for a run that stopped or left an element inverted.
     double score = 0;
