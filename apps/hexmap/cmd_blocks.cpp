@@ -84,9 +84,10 @@ int run_blocks(const BlocksArgs& a, const Console& con)
                 const workflow::TemplateTrial& t = choice.tried[i];
                 char text[200];
                 if (t.usable)
-                    std::snprintf(text, sizeof text, "\n                %.2f mm cubes: %d passed, worst min scaled Jacobian %.3f, %.0f s%s",
-                                  t.block_size, t.passed, t.worst, t.seconds,
-                                  static_cast<int>(i) == choice.chosen_index ? " (kept)" : "");
+                    std::snprintf(text, sizeof text,
+                                  "\n                %.2f mm cubes: %d of %d run(s) passed%s, worst min scaled Jacobian %.3f, %.0f s%s",
+                                  t.block_size, t.passed, t.runs, t.cut ? " (then no longer able to beat the best)" : "",
+                                  t.worst, t.seconds, static_cast<int>(i) == choice.chosen_index ? " (kept)" : "");
                 else
                     std::snprintf(text, sizeof text, "\n                %.2f mm cubes: %d blocks, inverted or too many; not run",
                                   t.block_size, t.blocks);

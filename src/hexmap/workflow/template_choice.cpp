@@ -61,7 +61,7 @@ void check(const TemplateTrialOptions& o)
 /// The template run onto each copy as `run` does it with its defaults, and judged by `goals`.
 TemplateTrial try_template(const VoxelBlocksResult& v, const TriangleSurface& bone,
                            const std::vector<TriangleSurface>& copies, const TemplateTrialOptions& options,
-                           int max_blocks, const ProgressCallback& progress)
+                           int max_blocks, int to_beat, const ProgressCallback& progress)
 {
     TemplateTrial t;
     t.block_size = v.block_size;
@@ -80,6 +80,17 @@ TemplateTrial try_template(const VoxelBlocksResult& v, const TriangleSurface& bo
     t.worst = aim;
     const auto start = std::chrono::steady_clock::now();
     for (size_t k = 0; k < copies.size(); ++k) {
+        if (t.passed + static_cast<int>(copies.size() - k) < to_beat) {
+            // Even passing every run left, it would pass fewer than the best so far.
+            t.cut = true;
+            std::snprintf(text, sizeof text,
+                          "template trial: %.2f mm cubes cannot pass as many runs as the best so far (%d); the "
+                          "other %zu not run",
+                          v.block_size, to_beat, copies.size() - k);
+            report(progress, MessageKind::info, text);
+            break;
+        }
+        ++t.runs;
         double min_sj = -1;
         std::string what;
         const auto run_start = std::chrono::steady_clock::now();
@@ -186,7 +197,7 @@ TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOpt
         copies.push_back(deformed_copy(bone, static_cast<unsigned>(k + 1), options));
     copies.insert(copies.end(), options.targets.begin(), options.targets.end());
     const int runs = static_cast<int>(copies.size());
-    c.tried.push_back(try_template(c.chosen, bone, copies, options, voxel.max_blocks, progress));
+    c.tried.push_back(try_template(c.chosen, bone, copies, options, voxel.max_blocks, 0, progress));
     if (perfect(c.tried[0], runs))
         return c;
     const double first = c.chosen.block_size;
@@ -202,7 +213,8 @@ TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOpt
         } catch (const InvalidInput&) {
             continue; // no cube of this size lies inside
         }
-        c.tried.push_back(try_template(v, bone, copies, options, voxel.max_blocks, progress));
+        const int to_beat = c.tried[static_cast<size_t>(c.chosen_index)].passed;
+        c.tried.push_back(try_template(v, bone, copies, options, voxel.max_blocks, to_beat, progress));
         const TemplateTrial& t = c.tried.back();
         if (better(t, c.tried[static_cast<size_t>(c.chosen_index)])) {
             c.chosen = std::move(v);

@@ -56,6 +56,8 @@ struct TemplateTrial {
     double block_size = 0;   ///< mm
     bool usable = false;     ///< no inverted block and not too many blocks; else not run
     int blocks = 0;          ///< of the template
+    int runs = 0;            ///< runs made (see `cut`)
+    bool cut = false;        ///< the runs ended once this template could no longer pass as many as the best so far
     int passed = 0;          ///< runs that met every goal
     int stopped = 0;         ///< runs whose chain stopped before a mesh, refused the target or took too long
     /// Sum over the runs of the final minimum scaled Jacobian, each capped at the run's aim
@@ -80,7 +82,8 @@ TriangleSurface deformed_copy(const TriangleSurface& surface, unsigned seed, con
 /// is the default (voxel.block_size 0) and trials are asked for, runs it onto the deformed
 /// copies (then onto options.targets). If a run misses a goal, the templates of the other sizes (see `factors`) are run the
 /// same way, in order, until one passes every copy at the improvement's aim; the best is kept:
-/// more runs passed, then a higher score, then the first. Deterministic. Progress reports one
+/// more runs passed, then a higher score, then the first. A template's runs end once it can no
+/// longer pass as many as the best so far. Deterministic. Progress reports one
 /// line per run.
 /// \throw InvalidInput as make_voxel_blocks, or for options out of range.
 TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOptions& voxel,
