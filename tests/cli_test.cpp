@@ -335,6 +335,33 @@ TEST_F(CliTest, BlocksWarnsWhenTheTemplateLeavesPartOfTheBoneOut)
     EXPECT_EQ(r.err.find("uncovered"), std::string::npos) << r.err;
 }
 
+// blocks runs its template onto a deformed copy of the bone and onto other bones given, and says
+// how the runs went; an unreadable other bone stops it before any work, with nothing written.
+TEST_F(CliTest, BlocksRunsItsTemplateOntoTrialTargets)
+{
+    const fs::path out = dir_ / "t.vtk";
+    Outcome r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel --trials 1 --trial-targets " +
+                       ex("iafemesh_1P-SC05030303R_hexmesh_boundary.stl") + " -o " + out.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("runs onto 1 deformed copy of the bone and 1 other bone:"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("2 of 2 run(s) passed"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("(kept)"), std::string::npos) << r.out;
+    EXPECT_NE(r.err.find("onto trial 2 of 2"), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::exists(out));
+
+    const fs::path bad = dir_ / "bad.stl", out2 = dir_ / "t2.vtk";
+    {
+        std::ofstream f(bad);
+        f << "solid nonsense\n";
+    }
+    r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel --trial-targets " + bad.string() +
+               " -o " + out2.string());
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_NE(r.err.find("bad.stl: line 2"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("[blocks]"), std::string::npos) << "work began: " << r.err;
+    EXPECT_FALSE(fs::exists(out2));
+}
+
 // A bone in metres (0.05 units across) is refused by `blocks`: a template made of it would be
 // one of a bone a thousand times too small. --allow-small makes one all the same.
 TEST_F(CliTest, BlocksRefusesASurfaceInMetres)

@@ -39,6 +39,13 @@ int run_blocks(const BlocksArgs& a, const Console& con)
     // A template of a bone in metres would be one of a bone a thousand times too small, and
     // everything mapped or meshed from it would be too.
     const TriangleSurface s = load_surface(a.surface, con, nullptr, !a.allow_small);
+    // The trials' other bones are read before any work, so that a bad one stops it at once.
+    std::vector<TriangleSurface> trial_targets;
+    for (const std::string& t : a.trial_targets)
+        trial_targets.push_back(load_surface(t, con, nullptr, !a.allow_small));
+    if (!a.trial_targets.empty() && (a.kind != "voxel" || a.block_size > 0))
+        con(MessageKind::warning, "--trial-targets: trials run only for a voxel template of the default block size "
+                                  "(no --block-size); the bones given are not used");
     con(MessageKind::stage, "blocks");
     BlockStructure blocks;
     double min_sj = 0;
@@ -54,8 +61,7 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         workflow::TemplateTrialOptions to;
         to.trials = a.trials;
         to.max_run_seconds = a.trial_max_seconds;
-        for (const std::string& t : a.trial_targets)
-            to.targets.push_back(load_surface(t, con, nullptr, !a.allow_small));
+        to.targets = std::move(trial_targets);
         workflow::TemplateChoice choice = workflow::choose_voxel_template(s, o, to, con.callback());
         VoxelBlocksResult& v = choice.chosen;
         min_sj = v.min_scaled_jacobian;
@@ -78,8 +84,10 @@ int run_blocks(const BlocksArgs& a, const Console& con)
                       "as blocks stayed poor (scaled Jacobian < 0.1 or edge ratio > 20) or the surface lay farther than 0.4 cube edges from them";
         if (!choice.tried.empty()) {
             // What the runs onto deformed copies of the bone gave, the first template first.
-            detail += "\n              runs onto " + std::to_string(a.trials) + " deformed copies of the bone" +
-                      (a.trial_targets.empty() ? std::string() : " and " + std::to_string(a.trial_targets.size()) + " other bones") + ":";
+            const size_t others = a.trial_targets.size();
+            detail += "\n              runs onto " + std::to_string(a.trials) + (a.trials == 1 ? " deformed copy" : " deformed copies") +
+                      " of the bone" +
+                      (others == 0 ? std::string() : " and " + std::to_string(others) + (others == 1 ? " other bone" : " other bones")) + ":";
             for (size_t i = 0; i < choice.tried.size(); ++i) {
                 const workflow::TemplateTrial& t = choice.tried[i];
                 char text[200];
