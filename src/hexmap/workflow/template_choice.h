@@ -9,9 +9,16 @@
 /// seen on its own bone, where every template fits, and it depends on the block size (and the
 /// grid) in no simple way: `hexmap blocks` templates of bc11701 C5 mapped onto the 17 other
 /// cervical vertebrae gave 4 passing meshes from 2.1 mm cubes (the default of make_voxel_blocks),
-/// 10 from 2.4 mm and 1 from 2.7 mm; of verse581 C5, 8 from 1.8, 2.0 and 2.2 mm, and 3 from
-/// 2.5 mm. Run onto three deformed copies of their own bone, the same templates passed 2, 3 and
-/// 0 of 3 (bc11701) and 3, 3, 3 and 1 of 3 (verse581).
+/// 10 from 2.40 mm (on a grid shifted by half a cube) and 1 from 2.7 mm; 2.41 mm templates on
+/// that grid and one other left blocks inverted, and on two others passed none of three of them.
+/// Trials measure it instead:
+/// - with the three deformed copies only, bc11701 C5 kept 1.77 mm cubes (its group: 6 of 17
+///   passed instead of 4) and verse561 L3 3.32 mm (13 of 13, as before); the
+///   templates of verse581 C5, artisynth L3, the TLEM2 MRI right femur and a phalanx passed
+///   their copies and are unchanged;
+/// - with three other vertebrae of the same level as trial targets (and no copies), verse581 C5
+///   kept 2.33 mm cubes (10 of 17 instead of 8) and artisynth L3 3.66 mm (12 of 13 instead of
+///   9); bc11701 C5 kept its first template.
 #include <vector>
 
 #include "hexmap/algorithms/templates/voxel_blocks.h"
