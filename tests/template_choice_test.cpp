@@ -22,7 +22,7 @@ double largest_move(const TriangleSurface& a, const TriangleSurface& b)
     return m;
 }
 
-TEST(TemplateChoiceTest, DeformedCopyIsTheSameForASeedAndMovesThePointsBoundedly)
+TEST(TemplateChoiceTest, DeformedCopyIsTheSameForASeedAndFoldsNoTriangle)
 {
     const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
     const TemplateTrialOptions o;
@@ -34,9 +34,16 @@ TEST(TemplateChoiceTest, DeformedCopyIsTheSameForASeedAndMovesThePointsBoundedly
     EXPECT_GT(largest_move(a, b), 0.0);
     const BoundingBox box = bounding_box(s);
     const double diagonal = (box.max - box.min).norm();
-    // Each bump moves a point by at most amplitude x diagonal; some point moves by a good part of that.
-    EXPECT_LE(largest_move(a, s), o.bumps * o.amplitude * diagonal);
+    // Some point moves by a good part of a bump's amplitude, and no triangle folds over: the
+    // copy is a smooth deformation of the bone, not a crumpled one (bumps of 0.1 of the diagonal
+    // and a width of 0.02 fold some).
     EXPECT_GT(largest_move(a, s), 0.3 * o.amplitude * diagonal);
+    for (const TriangleSurface* copy : {&a, &b})
+        for (const auto& t : s.triangles) {
+            const Vec3 n0 = (s.points[t[1]] - s.points[t[0]]).cross(s.points[t[2]] - s.points[t[0]]);
+            const Vec3 n1 = (copy->points[t[1]] - copy->points[t[0]]).cross(copy->points[t[2]] - copy->points[t[0]]);
+            ASSERT_GT(n0.dot(n1), 0);
+        }
 }
 
 TEST(TemplateChoiceTest, RejectsUnusableOptions)
@@ -44,7 +51,9 @@ TEST(TemplateChoiceTest, RejectsUnusableOptions)
     const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
     for (auto change : {+[](TemplateTrialOptions& o) { o.trials = -1; }, +[](TemplateTrialOptions& o) { o.bumps = 0; },
                         +[](TemplateTrialOptions& o) { o.amplitude = 0; }, +[](TemplateTrialOptions& o) { o.width = 2; },
-                        +[](TemplateTrialOptions& o) { o.factors = {1.1, 0}; }}) {
+                        +[](TemplateTrialOptions& o) { o.factors = {1.1, 0}; },
+                        +[](TemplateTrialOptions& o) { o.max_run_seconds = -1; },
+                        +[](TemplateTrialOptions& o) { o.max_run_seconds = std::nan(""); }}) {
         TemplateTrialOptions o;
         change(o);
         EXPECT_THROW(workflow::choose_voxel_template(s, VoxelOptions{}, o), InvalidInput);

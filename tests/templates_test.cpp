@@ -211,7 +211,35 @@ TEST(VoxelBlocksTest, RejectsUnusableOptions)
     o.poor_block_edge_ratio = 20;
     o.polish_sj = 1;
     EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput);
+    o.polish_sj = 0.5;
+    for (int grid : {-2, 5}) {
+        o.grid = grid;
+        EXPECT_THROW(make_voxel_blocks(s, o), InvalidInput) << grid;
+    }
     EXPECT_THROW(make_voxel_blocks(TriangleSurface{}, VoxelOptions{}), InvalidInput);
+}
+
+// VoxelOptions::grid makes the template on that grid alone: shifted by half a cube along the
+// principal axes it names, one grid tried.
+TEST(VoxelBlocksTest, GridOptionPicksOneGrid)
+{
+    const TriangleSurface s = test::make_ellipsoid(40, 20, 15);
+    const Vec3 expected[] = {Vec3(0, 0, 0), Vec3(0.5, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, 0.5), Vec3(0.5, 0.5, 0.5)};
+    VoxelOptions o;
+    o.block_size = 8;
+    o.polish_sj = 0;
+    std::vector<Vec3> first_points;
+    for (int grid = 0; grid < 5; ++grid) {
+        o.grid = grid;
+        const VoxelBlocksResult r = make_voxel_blocks(s, o);
+        EXPECT_EQ(r.grid_shift, expected[grid]) << grid;
+        EXPECT_EQ(r.attempts, 1) << grid;
+        EXPECT_EQ(r.inverted_blocks, 0) << grid;
+        if (grid == 0)
+            first_points = r.blocks.points;
+        else
+            EXPECT_NE(r.blocks.points, first_points) << grid; // another grid, other blocks
+    }
 }
 
 TEST(OgridBlocksTest, SlabsOfFiveBlocksAlongTheLongAxis)

@@ -85,9 +85,12 @@ int run_blocks(const BlocksArgs& a, const Console& con)
         if (!choice.tried.empty()) {
             // What the runs onto deformed copies of the bone gave, the first template first.
             const size_t others = a.trial_targets.size();
-            detail += "\n              runs onto " + std::to_string(a.trials) + (a.trials == 1 ? " deformed copy" : " deformed copies") +
-                      " of the bone" +
-                      (others == 0 ? std::string() : " and " + std::to_string(others) + (others == 1 ? " other bone" : " other bones")) + ":";
+            std::string copies, bones;
+            if (a.trials > 0)
+                copies = std::to_string(a.trials) + (a.trials == 1 ? " deformed copy" : " deformed copies") + " of the bone";
+            if (others > 0)
+                bones = std::to_string(others) + (others == 1 ? " other bone" : " other bones");
+            detail += "\n              runs onto " + copies + (copies.empty() || bones.empty() ? "" : " and ") + bones + ":";
             for (size_t i = 0; i < choice.tried.size(); ++i) {
                 const workflow::TemplateTrial& t = choice.tried[i];
                 char text[200];
@@ -181,9 +184,10 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
     c->add_flag("--no-pillow", a->no_pillow, "voxel: leave out the layer of blocks under the surface");
     c->add_option("--trials", a->trials,
                   "voxel, default block size: run the template (as `run` does with its defaults) onto this many "
-                  "smoothly deformed copies of the bone; if a run misses a goal, try templates of other cube sizes "
-                  "(1.16, 1.08, 0.92, 1.25 and 0.85 times as large) the same way and keep the one whose runs do best (takes minutes on a "
-                  "vertebra); 0: no trials")
+                  "smoothly deformed copies of the bone (and the --trial-targets); if a run misses a goal or ends "
+                  "below a scaled Jacobian of 0.5, try templates of other cube sizes (1.16, 1.08, 0.92, 1.25 and 0.85 "
+                  "times as large) the same way and keep the one whose runs do best (takes minutes on a vertebra); 0: "
+                  "no copies (no trials without --trial-targets)")
         ->check(CLI::Range(0, 20))
         ->capture_default_str();
     c->add_option("--trial-targets", a->trial_targets,

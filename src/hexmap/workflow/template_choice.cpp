@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <numbers>
 #include <string>
 
 #include "hexmap/algorithms/pipeline.h"
@@ -33,7 +34,7 @@ public:
     {
         const double u = 1.0 - uniform(); // (0, 1]
         const double v = uniform();
-        return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
+        return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * std::numbers::pi * v);
     }
 
 private:
@@ -48,7 +49,8 @@ void check(const TemplateTrialOptions& o)
     if (!(o.max_run_seconds >= 0))
         throw InvalidInput("template trials: max_run_seconds must be >= 0, got " + std::to_string(o.max_run_seconds));
     if (o.trials < 0 || o.bumps < 1)
-        throw InvalidInput("template trials: trials must be >= 0 and bumps >= 1");
+        throw InvalidInput("template trials: trials must be >= 0 and bumps >= 1, got " + std::to_string(o.trials) +
+                           " and " + std::to_string(o.bumps));
     if (!(o.amplitude > 0 && o.amplitude <= 0.1))
         throw InvalidInput("template trials: amplitude must be in (0, 0.1], got " + std::to_string(o.amplitude));
     if (!(o.width > 0 && o.width <= 1))
@@ -94,8 +96,8 @@ TemplateTrial try_template(const VoxelBlocksResult& v, const TriangleSurface& bo
         double min_sj = -1;
         std::string what;
         const auto run_start = std::chrono::steady_clock::now();
-        // The chain reports progress often (every sweep of the optimiser): a run that has taken
-        // too long is stopped from there.
+        // The chain reports progress often (every tenth sweep of the optimiser, each round and
+        // stage): a run that has taken too long is stopped at its next report.
         const ProgressCallback watch = [&](MessageKind, const std::string&) {
             if (options.max_run_seconds > 0 &&
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count() >
@@ -210,8 +212,10 @@ TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOpt
         VoxelBlocksResult v;
         try {
             v = make_voxel_blocks(bone, vo, {});
-        } catch (const InvalidInput&) {
-            continue; // no cube of this size lies inside
+        } catch (const InvalidInput& e) {
+            std::snprintf(text, sizeof text, "template trial: %.2f mm cubes: no template (%.80s)", vo.block_size, e.what());
+            report(progress, MessageKind::info, text);
+            continue; // e.g. no cube of this size lies inside
         }
         const int to_beat = c.tried[static_cast<size_t>(c.chosen_index)].passed;
         c.tried.push_back(try_template(v, bone, copies, options, voxel.max_blocks, to_beat, progress));

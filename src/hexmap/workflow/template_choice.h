@@ -2,8 +2,9 @@
 /// \file template_choice.h
 /// \brief Choosing a voxel template by trial: a template is mapped and meshed, as `run` does
 /// it (defaults, improvement included), onto smoothly deformed copies of its own bone and
-/// judged by `run`'s verdict; when the first one misses the goals on a copy, templates of other
-/// block sizes are tried the same way and the one whose runs do best is kept.
+/// judged by `run`'s verdict; when the first one misses a goal in a run, or ends below the
+/// improvement's aim (a scaled Jacobian of 0.5), templates of other block sizes are tried the
+/// same way and the one whose runs do best is kept.
 ///
 /// A template is made once and then deformed onto other bones. Whether it survives that is not
 /// seen on its own bone, where every template fits, and it depends on the block size (and the
@@ -40,14 +41,15 @@ struct TemplateTrialOptions {
     /// 1.5-2.8 mm (RMS).
     double amplitude = 0.03;
     double width = 0.12; ///< a bump's Gaussian width (sigma), fraction of the diagonal, (0, 1]
-    /// Block sizes tried when the first template misses a goal in a run, as multiples of its
+    /// Block sizes tried when the first template misses a goal in a run or ends below 0.5, as multiples of its
     /// block size, in this order: each on the best of its grids (make_voxel_blocks at that
     /// size), skipping one that leaves blocks inverted or gives more than
     /// VoxelOptions::max_blocks blocks. Each > 0. (About 1.15 times the first size did better
     /// on 3 of 4 vertebra templates; much coarser cubes leave processes out.)
     std::vector<double> factors = {1.16, 1.08, 0.92, 1.25, 0.85};
     RunGoals goals; ///< what a trial's run is judged by (`run`'s defaults)
-    /// A run still going after this many seconds (wall time) is stopped and counts as stopped
+    /// A run still going after this many seconds (wall time) is stopped at its next progress
+    /// report (within seconds on a vertebra) and counts as stopped
     /// (one run of a cervical template took 450 s where the others took 10-25 s). The choice
     /// then depends on the machine's speed; 0: no limit (the choice is deterministic). >= 0.
     double max_run_seconds = 0;
@@ -87,11 +89,14 @@ TriangleSurface deformed_copy(const TriangleSurface& surface, unsigned seed, con
 
 /// Makes the voxel template of `bone` with `voxel` (make_voxel_blocks) and, when its block size
 /// is the default (voxel.block_size 0) and trials are asked for, runs it onto the deformed
-/// copies (then onto options.targets). If a run misses a goal, the templates of the other sizes (see `factors`) are run the
+/// copies (then onto options.targets). If a run misses a goal or ends below the improvement's
+/// aim (0.5), the templates of the other sizes (see `factors`) are run the
 /// same way, in order, until one passes every copy at the improvement's aim; the best is kept:
 /// more runs passed, then a higher score, then the first. A template's runs end once it can no
-/// longer pass as many as the best so far. Deterministic. Progress reports one
-/// line per run.
+/// longer pass as many as the best so far. Deterministic when options.max_run_seconds is 0.
+/// Progress reports one line per run. A template with inverted blocks or more than
+/// VoxelOptions::max_blocks blocks (make_voxel_blocks keeps one when no smaller size was valid)
+/// is not run and loses to any that is.
 /// \throw InvalidInput as make_voxel_blocks, or for options out of range.
 TemplateChoice choose_voxel_template(const TriangleSurface& bone, const VoxelOptions& voxel,
                                      const TemplateTrialOptions& options = {}, const ProgressCallback& progress = {});
