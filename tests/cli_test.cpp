@@ -360,6 +360,13 @@ TEST_F(CliTest, BlocksRunsItsTemplateOntoTrialTargets)
     EXPECT_NE(r.err.find("bad.stl: line 2"), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find("[blocks]"), std::string::npos) << "work began: " << r.err;
     EXPECT_FALSE(fs::exists(out2));
+
+    // Trial options where no trials run are named as unused.
+    r = hexmap("blocks " + ex("opensim_mobl_r_index_proximal.stl") + " --kind voxel --block-size 4 --trials 2 -o " +
+               (dir_ / "t3.vtk").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("trials run only for a voxel template of the default block size"), std::string::npos) << r.err;
+    EXPECT_EQ(r.out.find("runs onto"), std::string::npos) << r.out;
 }
 
 // A bone in metres (0.05 units across) is refused by `blocks`: a template made of it would be

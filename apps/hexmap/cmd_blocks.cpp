@@ -25,6 +25,7 @@ struct BlocksArgs {
     int trials = workflow::TemplateTrialOptions{}.trials;
     std::vector<std::string> trial_targets;
     double trial_max_seconds = workflow::TemplateTrialOptions{}.max_run_seconds;
+    bool trial_options_given = false; ///< --trials, --trial-targets or --trial-max-seconds on the command line
     bool no_pillow = false;
     bool allow_inverted = false;
     bool allow_small = false;
@@ -43,9 +44,11 @@ int run_blocks(const BlocksArgs& a, const Console& con)
     std::vector<TriangleSurface> trial_targets;
     for (const std::string& t : a.trial_targets)
         trial_targets.push_back(load_surface(t, con, nullptr, !a.allow_small));
-    if (!a.trial_targets.empty() && (a.kind != "voxel" || a.block_size > 0))
-        con(MessageKind::warning, "--trial-targets: trials run only for a voxel template of the default block size "
-                                  "(no --block-size); the bones given are not used");
+    if (a.trial_options_given && (a.kind != "voxel" || a.block_size > 0))
+        con(MessageKind::warning, "--trials, --trial-targets, --trial-max-seconds: trials run only for a voxel template "
+                                  "of the default block size (no --block-size); not used");
+    if (a.grid >= 0 && a.kind != "voxel")
+        con(MessageKind::warning, "--grid: only a voxel template has a grid; not used");
     con(MessageKind::stage, "blocks");
     BlockStructure blocks;
     double min_sj = 0;
@@ -215,7 +218,11 @@ void add_blocks_command(CLI::App& app, const Console& con, std::vector<Command>&
     c->add_flag("--allow-small", a->allow_small,
                 "make a template even of a surface less than 2 mm across (refused by default: it is likely in metres)");
     c->add_flag("-f,--force", a->force, "overwrite an existing output file");
-    out.push_back({c, [a, &con] { return run_blocks(*a, con); }});
+    out.push_back({c, [a, c, &con] {
+                       a->trial_options_given =
+                           c->count("--trials") + c->count("--trial-targets") + c->count("--trial-max-seconds") > 0;
+                       return run_blocks(*a, con);
+                   }});
 }
 
 } // namespace hexmap::cli
