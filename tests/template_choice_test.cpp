@@ -32,8 +32,7 @@ TEST(TemplateChoiceTest, DeformedCopyIsTheSameForASeedAndFoldsNoTriangle)
     EXPECT_EQ(a.triangles, s.triangles);
     EXPECT_EQ(largest_move(a, again), 0.0);
     EXPECT_GT(largest_move(a, b), 0.0);
-    const BoundingBox box = bounding_box(s);
-    const double diagonal = (box.max - box.min).norm();
+    const double diagonal = bounding_box(s).diagonal();
     // Some point moves by a good part of a bump's amplitude, and no triangle folds over: the
     // copy is a smooth deformation of the bone, not a crumpled one (bumps of 0.1 of the diagonal
     // and a width of 0.02 fold some).

@@ -163,8 +163,7 @@ TriangleSurface deformed_copy(const TriangleSurface& surface, unsigned seed, con
     check(options);
     if (surface.points.empty())
         throw InvalidInput("template trials: the surface has no points");
-    const BoundingBox box = bounding_box(surface);
-    const double diagonal = (box.max - box.min).norm();
+    const double diagonal = bounding_box(surface).diagonal();
     Sequence seq(0x5EEDULL * (static_cast<std::uint64_t>(seed) + 1));
     const double sigma = options.width * diagonal;
     std::vector<Vec3> centre(static_cast<size_t>(options.bumps)), shift(static_cast<size_t>(options.bumps));
